@@ -1,0 +1,46 @@
+"""One place for the compiled-kernel settings (Numba jit flags, float type, threads).
+
+Kernels are written in two levels: a per-cell (or per-particle) function
+decorated with :func:`cell_kernel`, and a loop driver decorated with
+:func:`loop_driver` that visits the cells with :data:`prange`. Swapping the
+loop driver (for a GPU one, say) touches only this module.
+"""
+from __future__ import annotations
+
+import os
+
+import numba
+import numpy as np
+
+#: Floating-point type of every field and particle array.
+FLOAT = np.float64
+
+#: Whether loop drivers run their outer loop in parallel threads.
+PARALLEL = os.environ.get("HYDROELASTIC_PARALLEL", "1") not in ("0", "false", "no")
+
+#: fastmath changes rounding; off by default so runs are reproducible bit for bit.
+FASTMATH = os.environ.get("HYDROELASTIC_FASTMATH", "0") in ("1", "true", "yes")
+
+prange = numba.prange
+
+
+def cell_kernel(fn):
+    """Compile a per-cell / per-particle function (scalars and arrays in, scalars out)."""
+    return numba.njit(cache=True, fastmath=FASTMATH, inline="always")(fn)
+
+
+def loop_driver(fn):
+    """Compile a loop driver that visits cells or particles (parallel when enabled)."""
+    return numba.njit(cache=True, parallel=PARALLEL, fastmath=FASTMATH)(fn)
+
+
+def serial_kernel(fn):
+    """Compile a kernel that must run serially (ordered sweeps, reductions with state)."""
+    return numba.njit(cache=True, fastmath=FASTMATH)(fn)
+
+
+def set_threads(n: int | None) -> int:
+    """Set the number of kernel threads (None: leave Numba's default); return the count in use."""
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), numba.config.NUMBA_NUM_THREADS)))
+    return numba.get_num_threads()

@@ -1,0 +1,311 @@
+"""The command line: ``hydroelastic run | cases | verify``."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Sequence
+
+EXIT_OK, EXIT_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_VERIFY_FAILED = 0, 1, 2, 3, 4
+
+EPILOG = """\
+exit codes:
+  0  success (all verification metrics passed)
+  1  bad input (case file, --set, arguments) or a failed run
+  2  the run diverged (time step fell below time.min_dt)
+  3  interrupted (Ctrl-C)
+  4  verification failed (some metric outside its tolerance)
+
+examples:
+  hydroelastic cases
+  hydroelastic run dam-break --set grid.dx=0.0057150 --set time.end=0.1
+  hydroelastic verify --quick --json verify.json
+"""
+
+
+class UsageError(Exception):
+    """A bad command line: reported as one line, exit code 1."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """ArgumentParser that raises UsageError instead of printing usage and exiting with 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        """Raise UsageError with argparse's message."""
+        raise UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _error(message: str) -> None:
+    """Print each line of a message to stderr as 'error: ...'."""
+    for line in str(message).splitlines() or [""]:
+        print(f"error: {line}", file=sys.stderr)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``hydroelastic`` command."""
+    from hydroelastic import __version__
+
+    parser = _Parser(prog="hydroelastic", description="Hydroelasticity under water impact: C-CUP multiphase "
+                     "flow, free-surface particles and an SPH solid.", epilog=EPILOG,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"hydroelastic {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    run = sub.add_parser("run", help="run a case (a built-in name or a .toml file)", epilog=EPILOG,
+                         formatter_class=argparse.RawDescriptionHelpFormatter)
+    run.add_argument("case", metavar="CASE", help="built-in case name (see 'hydroelastic cases') or a .toml path")
+    run.add_argument("--out", metavar="DIR", type=Path, help="output directory (default runs/<case name>, "
+                     "or runs/<name>-2, -3, ... when that is not empty)")
+    run.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[],
+                     help="override a case value, e.g. --set grid.dx=0.005 --set fluids.1.density=998 (repeatable)")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.set_defaults(handler=cmd_run)
+
+    cases = sub.add_parser("cases", help="list the built-in cases, or show one", epilog=EPILOG,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    cases.add_argument("--show", metavar="NAME", help="print the TOML file of built-in case NAME")
+    cases.set_defaults(handler=cmd_cases)
+
+    verify = sub.add_parser("verify", help="run the verification problems against their references",
+                            epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    verify.add_argument("names", metavar="NAME", nargs="*", help="problems to run (default: all)")
+    verify.add_argument("--quick", action="store_true", help="coarser, faster variants")
+    verify.add_argument("--json", metavar="PATH", type=Path, help="write the results as JSON")
+    verify.add_argument("--plots", metavar="DIR", type=Path, help="draw each problem's figure as DIR/<name>.png")
+    verify.add_argument("--list", action="store_true", help="list the problems and exit")
+    verify.set_defaults(handler=cmd_verify)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``hydroelastic``: parse ``argv`` and run the command; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(list(sys.argv[1:] if argv is None else argv))
+    except UsageError as exc:
+        _error(exc)
+        return EXIT_INPUT
+    except SystemExit as exc:  # --help, --version
+        return exc.code if isinstance(exc.code, int) else EXIT_OK
+    try:
+        return args.handler(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+# ---------------------------------------------------------------------------------------- run
+def default_out_dir(name: str, root: Path = Path("runs")) -> Path:
+    """``runs/<name>``, or ``runs/<name>-2``, ``-3``, ... when that exists and is not empty."""
+    candidate, k = root / name, 1
+    while candidate.exists() and (not candidate.is_dir() or any(candidate.iterdir())):
+        k += 1
+        candidate = root / f"{name}-{k}"
+    return candidate
+
+
+def _diverged(summary: Any) -> bool:
+    """Whether run_case's summary reports divergence (``diverged`` true or ``status == 'diverged'``)."""
+    return isinstance(summary, dict) and (bool(summary.get("diverged")) or summary.get("status") == "diverged")
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """``hydroelastic run CASE``: load, override, run, report where the results are."""
+    from hydroelastic.io.case_loader import CaseError, load_case
+
+    try:
+        case = load_case(args.case, args.overrides)
+    except CaseError as exc:
+        _error(exc)
+        return EXIT_INPUT
+    try:
+        from hydroelastic.simulation import run_case
+    except ImportError as exc:
+        _error(f"the solver is not available ({exc})")
+        return EXIT_INPUT
+    out = args.out if args.out is not None else default_out_dir(case.name)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _error(f"cannot write to {out}: {exc}")
+        return EXIT_INPUT
+    if not args.quiet:
+        nx, ny, nz = case.cells
+        grid = f"{nx} x {ny}" + (f" x {nz}" if case.domain.dimension == 3 else "")
+        runtime = f", expected {case.expected_runtime}" if case.expected_runtime else ""
+        print(f"running {case.name}: {grid} cells, to t = {case.time.end:g} s{runtime}; output in {out}")
+    start = time.perf_counter()
+    try:
+        summary = run_case(case, out, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: partial results in {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # a solver failure: one line unless HYDROELASTIC_DEBUG asks for the traceback
+        if type(exc).__name__.startswith("Diverge"):
+            _error(f"the run diverged: {exc} (partial results in {out})")
+            return EXIT_DIVERGED
+        if os.environ.get("HYDROELASTIC_DEBUG"):
+            traceback.print_exc()
+        _error(f"the run failed: {type(exc).__name__}: {exc} (set HYDROELASTIC_DEBUG=1 for the traceback)")
+        return EXIT_INPUT
+    if _diverged(summary):
+        reason = summary.get("reason") or summary.get("message") or "time step below time.min_dt"
+        _error(f"the run diverged: {reason} (partial results in {out})")
+        return EXIT_DIVERGED
+    if not args.quiet and isinstance(summary, dict):
+        for key, value in summary.items():
+            if isinstance(value, float):
+                print(f"  {key}: {value:.4g}")
+            elif isinstance(value, (int, str, bool)):
+                print(f"  {key}: {value}")
+        print(f"  wall time: {time.perf_counter() - start:.1f} s")
+    print(f"results in {out}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------------------- cases
+def cmd_cases(args: argparse.Namespace) -> int:
+    """``hydroelastic cases [--show NAME]``: list the built-in cases or print one."""
+    import tomllib
+
+    from hydroelastic.io.case_loader import CaseError, builtin_case_text, builtin_cases, case_summary
+
+    if args.show:
+        try:
+            sys.stdout.write(builtin_case_text(args.show))
+        except CaseError as exc:
+            _error(exc)
+            return EXIT_INPUT
+        return EXIT_OK
+    names = list(builtin_cases())
+    width = max((len(n) for n in names), default=0)
+    for name in names:
+        try:
+            runtime = tomllib.loads(builtin_case_text(name)).get("expected_runtime", "")
+        except tomllib.TOMLDecodeError:
+            runtime = ""
+        tail = f"  ({runtime})" if runtime else ""
+        print(f"{name:<{width}}  {case_summary(name)}{tail}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------------------- verify
+def _tolerance_text(metric: Any) -> str:
+    """A metric's tolerance as text, by kind."""
+    tol, kind = metric.tolerance, metric.kind
+    if kind == "range":
+        return f"[{tol[0]:.4g}, {tol[1]:.4g}]"
+    return {"max": f"<= {tol:.4g}", "min": f">= {tol:.4g}", "rel": f"rel {tol:.3g}",
+            "abs": f"+- {tol:.4g}"}.get(kind, str(tol))
+
+
+def _rows(results: list[Any], errors: dict[str, str]) -> list[list[str]]:
+    """Table rows: problem, metric, value, reference, tolerance, pass/fail."""
+    rows = []
+    for result in results:
+        if result.name in errors:
+            rows.append([result.name, "(error)", errors[result.name][:60], "", "", "FAIL"])
+            continue
+        for key, m in result.metrics.items():
+            unit = f" {m.unit}" if m.unit else ""
+            ref = "" if m.reference is None else f"{m.reference:.4g}{unit}"
+            rows.append([result.name, key, f"{float(m.value):.4g}{unit}", ref, _tolerance_text(m),
+                         "pass" if m.passed else "FAIL"])
+        if not result.metrics:
+            rows.append([result.name, "(no metrics)", "", "", "", "pass" if result.passed else "FAIL"])
+    return rows
+
+
+def _print_table(rows: list[list[str]]) -> None:
+    """The results table: rich on a terminal, aligned plain text otherwise."""
+    header = ["problem", "metric", "value", "reference", "tolerance", "pass/fail"]
+    if sys.stdout.isatty():
+        try:
+            from rich.console import Console
+            from rich.table import Table
+        except ImportError:
+            pass
+        else:
+            table = Table(*header)
+            for row in rows:
+                style = "green" if row[-1] == "pass" else "bold red"
+                table.add_row(*row[:-1], f"[{style}]{row[-1]}[/{style}]")
+            Console().print(table)
+            return
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(len(header))]
+    for row in [header, ["-" * w for w in widths], *rows]:
+        print("  ".join(cell.ljust(w) for cell, w in zip(row, widths)).rstrip())
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    """``hydroelastic verify``: run verification problems, print the table, write JSON and figures."""
+    import hydroelastic.verification as verification
+    from hydroelastic.verification.base import PROBLEMS, VerificationResult
+
+    for module, message in getattr(verification, "IMPORT_ERRORS", {}).items():
+        print(f"warning: verification module '{module}' failed to import: {message}", file=sys.stderr)
+    if args.list:
+        width = max((len(n) for n in PROBLEMS), default=0)
+        for name, problem in PROBLEMS.items():
+            print(f"{name:<{width}}  {problem.summary}")
+        if not PROBLEMS:
+            print("no verification problems are registered")
+        return EXIT_OK
+    unknown = [n for n in args.names if n not in PROBLEMS]
+    if unknown:
+        _error(f"unknown verification problem{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
+               f"available: {', '.join(PROBLEMS) or 'none'}")
+        return EXIT_INPUT
+    names = list(dict.fromkeys(args.names)) or list(PROBLEMS)
+    if not names:
+        print("no verification problems are registered")
+        return EXIT_OK
+    results, errors = [], {}
+    for name in names:
+        start = time.perf_counter()
+        print(f"verify: {name} ...", file=sys.stderr, flush=True)
+        try:
+            result = PROBLEMS[name].run(args.quick)
+        except KeyboardInterrupt:
+            raise
+        except Exception as exc:  # a crashing problem fails verification; the others still run
+            if os.environ.get("HYDROELASTIC_DEBUG"):
+                traceback.print_exc()
+            errors[name] = f"{type(exc).__name__}: {exc}"
+            result = VerificationResult(name=name, notes=[f"error: {errors[name]}"])
+        results.append(result)
+        print(f"verify: {name} done in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+    _print_table(_rows(results, errors))
+    passed = not errors and all(r.passed for r in results)
+    if args.json is not None:
+        payload = {"results": [dict(r.as_dict(), **({"passed": False, "error": errors[r.name]}
+                                                     if r.name in errors else {})) for r in results],
+                   "passed": passed, "quick": bool(args.quick)}
+        try:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(payload, indent=2), encoding="utf-8")
+        except OSError as exc:
+            _error(f"cannot write {args.json}: {exc}")
+            return EXIT_INPUT
+    if args.plots is not None:
+        args.plots.mkdir(parents=True, exist_ok=True)
+        for result in results:
+            plot = PROBLEMS[result.name].plot
+            if plot is None or result.name in errors:
+                continue
+            try:
+                plot(result, str(args.plots / f"{result.name}.png"))
+            except Exception as exc:  # a figure failing is reported but does not fail verification
+                print(f"warning: figure of '{result.name}' failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+    failed = [r.name for r in results if r.name in errors or not r.passed]
+    print(f"{len(results) - len(failed)} of {len(results)} problems passed"
+          + (f"; failed: {', '.join(failed)}" if failed else ""))
+    return EXIT_OK if passed else EXIT_VERIFY_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,73 @@
+"""Variable-density pressure Poisson solvers (METHOD.md equation M5).
+
+M5:  div(grad p / rho) = div u*/dt [+ (p - p^n)/(rho c^2 dt^2)],
+discretised (see :mod:`.operator`) as the symmetric positive (semi-)definite
+system A p = b with
+
+    (A p)_c = (1/dx^2) sum_f beta_f (p_c - p_nb(f)) + kappa_c p_c,
+    beta = 1/rho on faces, kappa = 1/(rho c^2 dt^2) >= 0.
+
+Solvers register by name in :data:`SOLVERS` (tests are parametrised over it):
+``"mgpcg"`` (geometric multigrid-preconditioned CG, the default) and
+``"pyamg"`` (Ruge-Stuben AMG + CG, the reference).  When A is singular
+(no dirichlet face and kappa == 0 everywhere) every solver projects the mean
+out of b and returns the zero-mean solution.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from .multigrid import MGPCGSolver
+from .operator import apply_operator, assemble_matrix
+from .pyamg_solver import PyAMGSolver
+
+
+@dataclass
+class SolveInfo:
+    """Result of a solve: p, iteration count, relative residual, timings (s)."""
+
+    p: np.ndarray
+    iterations: int
+    residual: float  # ||b - A p||_2 / ||b||_2 (b projected to zero mean if A is singular)
+    converged: bool
+    setup_seconds: float
+    solve_seconds: float
+
+
+class PoissonSolver(Protocol):
+    """What every registered pressure solver provides."""
+
+    def solve(self, beta_x, beta_y, beta_z, b, dx, bc, kappa=None, x0=None,
+              rtol=1e-8, maxiter=200) -> SolveInfo:
+        """Solve A p = b on the cell grid to relative residual rtol."""
+        ...
+
+
+#: Registered solvers by name; the first is the default.
+SOLVERS: dict[str, type] = {"mgpcg": MGPCGSolver, "pyamg": PyAMGSolver}
+
+DEFAULT_SOLVER = "mgpcg"
+
+
+def register_solver(name: str):
+    """Class decorator adding a solver to :data:`SOLVERS` under ``name``."""
+    def wrap(cls):
+        SOLVERS[name] = cls
+        return cls
+    return wrap
+
+
+def make_solver(name: str = DEFAULT_SOLVER, **options) -> PoissonSolver:
+    """Instantiate the registered solver ``name`` with its options."""
+    try:
+        cls = SOLVERS[name]
+    except KeyError:
+        raise ValueError(f"unknown Poisson solver {name!r}; known: {sorted(SOLVERS)}") from None
+    return cls(**options)
+
+
+__all__ = ["SOLVERS", "DEFAULT_SOLVER", "PoissonSolver", "SolveInfo", "apply_operator",
+           "assemble_matrix", "make_solver", "register_solver"]

@@ -1,0 +1,588 @@
+"""Geometric multigrid-preconditioned conjugate gradients (MGPCG) for METHOD.md M5.
+
+Solves A p = b for the variable-density pressure operator of
+:mod:`.operator` (M5: div(grad p / rho) = div u*/dt [+ (p - p^n)/(rho c^2 dt^2)]).
+
+Method
+------
+* Cell-centred hierarchy: each coupled axis with n > 1 is halved,
+  n_c = ceil(n/2).  For odd n the last coarse cell has one fine child; the
+  missing child counts as an inactive cell with zero coefficients, zero kappa
+  and zero residual, i.e. the coarse cell is "half full".  Periodic axes keep
+  wrapping on every level.
+* Coarse operator by rediscretisation: a coarse face coefficient is the average
+  of the fine faces that make up the coarse face, divided by the coarse spacing
+  squared; kappa and the dirichlet boundary betas are averaged likewise.  (The
+  Galerkin product P^T A P with piecewise-constant P would be twice as stiff on
+  smooth modes, which is why rediscretisation converges better here.)
+* Restriction = average of the child residuals (fused with the residual
+  computation, so the fine residual is never stored); prolongation =
+  piecewise-constant injection.  Restriction is a positive multiple of P^T.
+* Smoother: red-black Gauss-Seidel, nu sweeps red->black before the coarse
+  correction and nu sweeps black->red after, each pass in the exact reverse
+  order of the pre-smoothing pass, so the V-cycle is a symmetric positive
+  definite preconditioner for CG.  A periodic axis of odd length puts two
+  cells of the same colour side by side across the wrap; the last x-plane is
+  then swept serially after (before, when reversed) the parallel planes, which
+  keeps each pass deterministic and its reverse its exact adjoint.
+* Coarsest grid (<= ``coarse_cells`` cells): dense inverse, or for the
+  singular all-neumann problem the pseudo-inverse (A + s J/n)^-1 - J/(n s).
+* The whole CG loop and V-cycle run inside compiled code; the hierarchy lives
+  in preallocated flat buffers (one per quantity, levels at offsets), cached on
+  the solver object per grid shape, while every coefficient is rebuilt on
+  every ``solve`` (the matrix changes every time step).
+
+Singular problems (no dirichlet face, kappa == 0): b is projected onto zero
+mean and the zero-mean solution is returned (the warm start's mean is not
+kept).  ``SolveInfo.residual`` is then relative to the projected b.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, prange, serial_kernel
+
+from .operator import (PARALLEL_MIN_CELLS, apply_flat, check_shapes, fill_diagonal,
+                       fill_fine_coefficients, is_singular, neighbour_sum, parse_bc)
+
+# Columns of the per-level integer table ``lv``.
+NX, NY, NZ, OFF, CXF, CYF, CZF, SPLIT, CONFLICT, SIDE = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
+_NCOL = SIDE + 6
+
+
+# --------------------------------------------------------------------------
+# Red-black Gauss-Seidel
+# --------------------------------------------------------------------------
+@cell_kernel
+def _gs_plane_2d(u, f, cw, cs, invd, i, nx, ny, colour, reverse):
+    """One colour of x-plane i (nz == 1): u_c = (f_c + sum c_f u_nb) / d_c."""
+    base = i * ny
+    bm = (i - 1) * ny if i > 0 else (nx - 1) * ny
+    bp = (i + 1) * ny if i < nx - 1 else 0
+    j0 = (colour + i) & 1
+    nj = (ny - j0 + 1) // 2
+    for t in range(nj):
+        j = j0 + 2 * t if not reverse else j0 + 2 * (nj - 1 - t)
+        c = base + j
+        jm = c - 1 if j > 0 else base + ny - 1
+        jp = c + 1 if j < ny - 1 else base
+        u[c] = (f[c] + cw[c] * u[bm + j] + cw[bp + j] * u[bp + j]
+                + cs[c] * u[jm] + cs[jp] * u[jp]) * invd[c]
+
+
+@cell_kernel
+def _gs_plane_3d(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse):
+    """One colour of x-plane i in 3D, rows in j, red-black stride 2 in k."""
+    sx = ny * nz
+    for tj in range(ny):
+        j = tj if not reverse else ny - 1 - tj
+        base = (i * ny + j) * nz
+        bm = base - sx if i > 0 else base + (nx - 1) * sx
+        bp = base + sx if i < nx - 1 else base - (nx - 1) * sx
+        bs = base - nz if j > 0 else base + (ny - 1) * nz
+        bn = base + nz if j < ny - 1 else base - (ny - 1) * nz
+        k0 = (colour + i + j) & 1
+        nk = (nz - k0 + 1) // 2
+        for t in range(nk):
+            k = k0 + 2 * t if not reverse else k0 + 2 * (nk - 1 - t)
+            c = base + k
+            km = c - 1 if k > 0 else base + nz - 1
+            kp = c + 1 if k < nz - 1 else base
+            u[c] = (f[c] + cw[c] * u[bm + k] + cw[bp + k] * u[bp + k]
+                    + cs[c] * u[bs + k] + cs[bn + k] * u[bn + k]
+                    + cb[c] * u[km] + cb[kp] * u[kp]) * invd[c]
+
+
+@cell_kernel
+def _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed):
+    if threed:
+        _gs_plane_3d(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse)
+    else:
+        _gs_plane_2d(u, f, cw, cs, invd, i, nx, ny, colour, reverse)
+
+
+@loop_driver
+def colour_pass(u, f, cw, cs, cb, invd, nx, ny, nz, colour, reverse, split, threed):
+    """One Gauss-Seidel pass over the cells with (i+j+k) % 2 == colour (u in Pa)."""
+    npar = nx - split
+    if reverse and split:
+        _gs_plane(u, f, cw, cs, cb, invd, nx - 1, nx, ny, nz, colour, reverse, threed)
+    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+        for i in prange(npar):
+            _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed)
+    else:
+        for i in range(npar):
+            _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed)
+    if split and not reverse:
+        _gs_plane(u, f, cw, cs, cb, invd, nx - 1, nx, ny, nz, colour, reverse, threed)
+
+
+@cell_kernel
+def _init_plane(u, f, invd, i, ny, nz):
+    for j in range(ny):
+        for k in range(nz):
+            c = (i * ny + j) * nz + k
+            u[c] = f[c] * invd[c] if ((i + j + k) & 1) == 0 else 0.0
+
+
+@loop_driver
+def first_red_pass(u, f, invd, nx, ny, nz):
+    """Red pass from a zero guess (red u = f/d, black u = 0), no read of u."""
+    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+        for i in prange(nx):
+            _init_plane(u, f, invd, i, ny, nz)
+    else:
+        for i in range(nx):
+            _init_plane(u, f, invd, i, ny, nz)
+
+
+# --------------------------------------------------------------------------
+# Transfer between levels
+# --------------------------------------------------------------------------
+@cell_kernel
+def _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed):
+    sx = ny * nz
+    for J in range(nyc):
+        for K in range(nzc):
+            s = 0.0
+            for a in range(1 + cxf):
+                i = (I << cxf) + a
+                if i < nx:
+                    for b in range(1 + cyf):
+                        j = (J << cyf) + b
+                        if j < ny:
+                            for e in range(1 + czf):
+                                k = (K << czf) + e
+                                if k < nz:
+                                    c = (i * ny + j) * nz + k
+                                    s += f[c] - diag[c] * u[c] + neighbour_sum(
+                                        u, cw, cs, cb, c, sx, nz, i, j, k, nx, ny, nz, threed)
+            fc[(I * nyc + J) * nzc + K] = s * w
+
+
+@loop_driver
+def restrict_residual(u, f, cw, cs, cb, diag, fc, nx, ny, nz, nxc, nyc, nzc, cxf, cyf, czf, threed):
+    """Coarse right-hand side = average over children of the fine residual f - A u."""
+    w = 1.0 / (1 << (cxf + cyf + czf))
+    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+        for I in prange(nxc):
+            _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
+    else:
+        for I in range(nxc):
+            _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
+
+
+@cell_kernel
+def _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega):
+    I = i >> cxf
+    for j in range(ny):
+        J = j >> cyf
+        for k in range(nz):
+            u[(i * ny + j) * nz + k] += omega * uc[(I * nyc + J) * nzc + (k >> czf)]
+
+
+@loop_driver
+def prolong_add(u, uc, nx, ny, nz, nyc, nzc, cxf, cyf, czf, omega):
+    """u += omega * (piecewise-constant injection of the coarse correction uc)."""
+    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+        for i in prange(nx):
+            _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega)
+    else:
+        for i in range(nx):
+            _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega)
+
+
+# --------------------------------------------------------------------------
+# Coarse-level coefficients (set-up)
+# --------------------------------------------------------------------------
+@cell_kernel
+def _series(a, c, s, has_lo, has_hi):
+    """Face coefficient a[c] combined in series with its normal neighbours (1/4, 1/2, 1/4)."""
+    a0 = a[c]
+    am = a[c - s] if has_lo else a0
+    ap = a[c + s] if has_hi else a0
+    if a0 <= 0.0 or am <= 0.0 or ap <= 0.0:
+        return a0
+    return 2.0 / (0.5 / am + 1.0 / a0 + 0.5 / ap)
+
+
+@loop_driver
+def coarsen_coefficients(cw, cs, cb, kap, cwc, csc, cbc, kapc, nx, ny, nz, nxc, nyc, nzc,
+                         cxf, cyf, czf, threed, series):
+    """Coarse face coefficients (beta/h_c^2) and kappa as averages over the fine children."""
+    sx_f = 0.25 if cxf else 1.0  # (h_fine / h_coarse)^2 along the face normal
+    sy_f = 0.25 if cyf else 1.0
+    sz_f = 0.25 if czf else 1.0
+    wx = sx_f / (1 << (cyf + czf))
+    wy = sy_f / (1 << (cxf + czf))
+    wz = sz_f / (1 << (cxf + cyf))
+    wk = 1.0 / (1 << (cxf + cyf + czf))
+    sx = ny * nz
+    for I in prange(nxc):
+        i0 = I << cxf
+        for J in range(nyc):
+            j0 = J << cyf
+            for K in range(nzc):
+                k0 = K << czf
+                C = (I * nyc + J) * nzc + K
+                sw = 0.0
+                ss = 0.0
+                sb = 0.0
+                sk = 0.0
+                for a in range(1 + cxf):
+                    i = i0 + a
+                    if i < nx:
+                        for b in range(1 + cyf):
+                            j = j0 + b
+                            if j < ny:
+                                for e in range(1 + czf):
+                                    k = k0 + e
+                                    if k < nz:
+                                        c = (i * ny + j) * nz + k
+                                        sk += kap[c]
+                                        # only the children on the coarse low face count
+                                        if a == 0:
+                                            if series and cxf:
+                                                sw += _series(cw, c, sx, i > 0, i + 1 < nx)
+                                            else:
+                                                sw += cw[c]
+                                        if b == 0:
+                                            if series and cyf:
+                                                ss += _series(cs, c, nz, j > 0, j + 1 < ny)
+                                            else:
+                                                ss += cs[c]
+                                        if threed and e == 0:
+                                            if series and czf:
+                                                sb += _series(cb, c, 1, k > 0, k + 1 < nz)
+                                            else:
+                                                sb += cb[c]
+                # a coarse axis of one cell would couple the cell to itself
+                cwc[C] = sw * wx if nxc > 1 else 0.0
+                csc[C] = ss * wy if nyc > 1 else 0.0
+                if threed:
+                    cbc[C] = sb * wz if nzc > 1 else 0.0
+                kapc[C] = sk * wk
+
+
+@serial_kernel
+def _coarsen_side(side, fo, co, n1, n2, n1c, n2c, c1, c2, scale):
+    w = scale / (1 << (c1 + c2))
+    for A in range(n1c):
+        for B in range(n2c):
+            s = 0.0
+            for a in range(1 + c1):
+                p = (A << c1) + a
+                if p < n1:
+                    for b in range(1 + c2):
+                        q = (B << c2) + b
+                        if q < n2:
+                            s += side[fo + p * n2 + q]
+            side[co + A * n2c + B] = s * w
+
+
+@serial_kernel
+def setup_hierarchy(lv, cw, cs, cb, kap, diag, invd, side, threed, series):
+    """Fill coarse coefficients, side terms and diagonals of levels 1.. from level 0."""
+    nlev = lv.shape[0]
+    for lev in range(nlev):
+        nx, ny, nz, o = lv[lev, NX], lv[lev, NY], lv[lev, NZ], lv[lev, OFF]
+        n = nx * ny * nz
+        if lev > 0:
+            p = lev - 1
+            fx, fy, fz, fo = lv[p, NX], lv[p, NY], lv[p, NZ], lv[p, OFF]
+            cxf, cyf, czf = lv[p, CXF], lv[p, CYF], lv[p, CZF]
+            nf = fx * fy * fz
+            ob = o if threed else 0
+            nb = n if threed else 0
+            fob = fo if threed else 0
+            nfb = nf if threed else 0
+            coarsen_coefficients(cw[fo:fo + nf], cs[fo:fo + nf], cb[fob:fob + nfb], kap[fo:fo + nf],
+                                 cw[o:o + n], cs[o:o + n], cb[ob:ob + nb], kap[o:o + n],
+                                 fx, fy, fz, nx, ny, nz, cxf, cyf, czf, threed, series)
+            fs = lv[p, SIDE:SIDE + 6]
+            cs_ = lv[lev, SIDE:SIDE + 6]
+            for s in range(2):  # x sides span (y, z), y sides (x, z), z sides (x, y)
+                _coarsen_side(side, fs[s], cs_[s], fy, fz, ny, nz, cyf, czf, 0.25 if cxf else 1.0)
+                _coarsen_side(side, fs[2 + s], cs_[2 + s], fx, fz, nx, nz, cxf, czf, 0.25 if cyf else 1.0)
+                _coarsen_side(side, fs[4 + s], cs_[4 + s], fx, fy, nx, ny, cxf, cyf, 0.25 if czf else 1.0)
+        ob = o if threed else 0
+        nb = n if threed else 0
+        fill_diagonal(nx, ny, nz, threed, cw[o:o + n], cs[o:o + n], cb[ob:ob + nb], kap[o:o + n],
+                      side, lv[lev, SIDE:SIDE + 6], diag[o:o + n], invd[o:o + n])
+
+
+@serial_kernel
+def dense_coarse_matrix(cw, cs, cb, diag, nx, ny, nz, threed):
+    """Dense copy of the coarsest operator (same units as A)."""
+    n = nx * ny * nz
+    A = np.zeros((n, n))
+    sx = ny * nz
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                c = (i * ny + j) * nz + k
+                A[c, c] += diag[c]
+                im = c - sx if i > 0 else c + (nx - 1) * sx
+                ip = c + sx if i < nx - 1 else c - (nx - 1) * sx
+                jm = c - nz if j > 0 else c + (ny - 1) * nz
+                jp = c + nz if j < ny - 1 else c - (ny - 1) * nz
+                A[c, im] -= cw[c]
+                A[c, ip] -= cw[ip]
+                A[c, jm] -= cs[c]
+                A[c, jp] -= cs[jp]
+                if threed:
+                    km = c - 1 if k > 0 else c + nz - 1
+                    kp = c + 1 if k < nz - 1 else c - nz + 1
+                    A[c, km] -= cb[c]
+                    A[c, kp] -= cb[kp]
+    return A
+
+
+# --------------------------------------------------------------------------
+# V-cycle and conjugate gradients
+# --------------------------------------------------------------------------
+@serial_kernel
+def _dense_solve(Ainv, f, u):
+    n = f.shape[0]
+    for a in range(n):
+        s = 0.0
+        for b in range(n):
+            s += Ainv[a, b] * f[b]
+        u[a] = s
+
+
+@serial_kernel
+def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed):
+    """ubuf[level 0] = M^-1 fbuf[level 0]: one symmetric V-cycle from a zero guess."""
+    nlev = lv.shape[0]
+    for lev in range(nlev - 1):
+        nx, ny, nz, o = lv[lev, NX], lv[lev, NY], lv[lev, NZ], lv[lev, OFF]
+        n = nx * ny * nz
+        u, f = ubuf[o:o + n], fbuf[o:o + n]
+        a, s, d, iv = cw[o:o + n], cs[o:o + n], diag[o:o + n], invd[o:o + n]
+        b = cb[o:o + n] if threed else cb[0:0]
+        split = lv[lev, SPLIT]
+        for sweep in range(nu):
+            if sweep == 0 and lv[lev, CONFLICT] == 0:
+                first_red_pass(u, f, iv, nx, ny, nz)
+            else:
+                if sweep == 0:
+                    u[:] = 0.0
+                colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, False, split, threed)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, False, split, threed)
+        q = lv[lev + 1]
+        nc = q[NX] * q[NY] * q[NZ]
+        restrict_residual(u, f, a, s, b, d, fbuf[q[OFF]:q[OFF] + nc], nx, ny, nz,
+                          q[NX], q[NY], q[NZ], lv[lev, CXF], lv[lev, CYF], lv[lev, CZF], threed)
+    q = lv[nlev - 1]
+    nc = q[NX] * q[NY] * q[NZ]
+    _dense_solve(Ainv, fbuf[q[OFF]:q[OFF] + nc], ubuf[q[OFF]:q[OFF] + nc])
+    for lev in range(nlev - 2, -1, -1):
+        nx, ny, nz, o = lv[lev, NX], lv[lev, NY], lv[lev, NZ], lv[lev, OFF]
+        n = nx * ny * nz
+        u, f = ubuf[o:o + n], fbuf[o:o + n]
+        a, s, iv = cw[o:o + n], cs[o:o + n], invd[o:o + n]
+        b = cb[o:o + n] if threed else cb[0:0]
+        q = lv[lev + 1]
+        nc = q[NX] * q[NY] * q[NZ]
+        prolong_add(u, ubuf[q[OFF]:q[OFF] + nc], nx, ny, nz, q[NY], q[NZ],
+                    lv[lev, CXF], lv[lev, CYF], lv[lev, CZF], omega)
+        split = lv[lev, SPLIT]
+        for sweep in range(nu):  # exact adjoint of the pre-smoothing: black then red, reversed
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, True, split, threed)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, True, split, threed)
+
+
+@loop_driver
+def residual_norm2(b, q, r):
+    """r = b - q; returns r . r."""
+    s = 0.0
+    for c in prange(b.shape[0]):
+        v = b[c] - q[c]
+        r[c] = v
+        s += v * v
+    return s
+
+
+@loop_driver
+def update_solution(x, r, d, q, alpha):
+    """x += alpha d, r -= alpha q; returns r . r."""
+    s = 0.0
+    for c in prange(x.shape[0]):
+        x[c] += alpha * d[c]
+        v = r[c] - alpha * q[c]
+        r[c] = v
+        s += v * v
+    return s
+
+
+@loop_driver
+def dot_and_sums(r, z):
+    """Returns (r . z, sum z, sum r)."""
+    rz = 0.0
+    sz = 0.0
+    sr = 0.0
+    for c in prange(r.shape[0]):
+        rz += r[c] * z[c]
+        sz += z[c]
+        sr += r[c]
+    return rz, sz, sr
+
+
+@loop_driver
+def update_direction(d, z, beta, shift):
+    """d = (z - shift) + beta d."""
+    for c in prange(d.shape[0]):
+        d[c] = z[c] - shift + beta * d[c]
+
+
+@serial_kernel
+def pcg(x, b, d, q, lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed,
+        singular, tol, maxiter):
+    """Preconditioned CG on A x = b until ||r|| <= tol; returns (iterations, ||r||)."""
+    nx, ny, nz = lv[0, NX], lv[0, NY], lv[0, NZ]
+    n = nx * ny * nz
+    r, z = fbuf[0:n], ubuf[0:n]
+    b0 = cb[0:n] if threed else cb[0:0]
+    apply_flat(x, q, cw[0:n], cs[0:n], b0, diag[0:n], nx, ny, nz, threed)
+    rr = residual_norm2(b, q, r)
+    if math.sqrt(rr) <= tol:
+        return 0, math.sqrt(rr)
+    vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed)
+    rz, sz, sr = dot_and_sums(r, z)
+    # Singular A: the constant part of z is invisible to A; remove it so that
+    # the iterate does not drift (r has zero mean up to round-off).
+    shift = sz / n if singular else 0.0
+    rz -= shift * sr
+    update_direction(d, z, 0.0, shift)
+    for it in range(1, maxiter + 1):
+        dq = apply_flat(d, q, cw[0:n], cs[0:n], b0, diag[0:n], nx, ny, nz, threed)
+        if not dq > 0.0:
+            return it, math.sqrt(rr)
+        alpha = rz / dq
+        rr = update_solution(x, r, d, q, alpha)
+        if math.sqrt(rr) <= tol:
+            return it, math.sqrt(rr)
+        vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed)
+        rz_new, sz, sr = dot_and_sums(r, z)
+        shift = sz / n if singular else 0.0
+        rz_new -= shift * sr
+        update_direction(d, z, rz_new / rz, shift)
+        rz = rz_new
+    return maxiter, math.sqrt(rr)
+
+
+# --------------------------------------------------------------------------
+# Hierarchy layout and the solver object
+# --------------------------------------------------------------------------
+def build_levels(shape, periodic, threed, coarse_cells):
+    """Integer level table (see the column names above) and total cell count."""
+    rows = []
+    nx, ny, nz = shape
+    off = 0
+    side_off = 0
+    while True:
+        cxf, cyf, czf = int(nx > 1), int(ny > 1), int(threed and nz > 1)
+        last = nx * ny * nz <= coarse_cells or not (cxf or cyf or czf)
+        if last:
+            cxf = cyf = czf = 0
+        odd = [periodic[0] and nx > 1 and nx % 2 == 1, periodic[1] and ny > 1 and ny % 2 == 1,
+               threed and periodic[2] and nz > 1 and nz % 2 == 1]
+        sides = np.cumsum([0, ny * nz, ny * nz, nx * nz, nx * nz, nx * ny]) + side_off
+        side_off = int(sides[-1] + nx * ny)
+        rows.append([nx, ny, nz, off, cxf, cyf, czf, int(odd[0]), int(any(odd))] + list(sides))
+        off += nx * ny * nz
+        if last:
+            break
+        nx, ny, nz = (nx + 1) // 2 if cxf else nx, (ny + 1) // 2 if cyf else ny, (nz + 1) // 2 if czf else nz
+    return np.array(rows, dtype=np.int64), off, side_off
+
+
+class MGPCGSolver:
+    """Multigrid-preconditioned CG for A p = b (the default pressure solver)."""
+
+    name = "mgpcg"
+
+    def __init__(self, nu: int = 1, omega: float = 1.0, coarse_cells: int = 64, series: bool = False):
+        """nu: smoothing sweeps per side; omega: coarse-correction scale; coarse_cells: dense size."""
+        self.nu = int(nu)
+        self.omega = float(omega)
+        self.coarse_cells = int(coarse_cells)
+        self.series = bool(series)
+        self._key = None
+
+    def _storage(self, shape, periodic, threed):
+        key = (shape, tuple(periodic), threed)
+        if key != self._key:
+            lv, ncell, nside = build_levels(shape, periodic, threed, self.coarse_cells)
+            n0 = int(np.prod(shape))
+            self._buf = {name: np.zeros(ncell, dtype=FLOAT)
+                         for name in ("cw", "cs", "kap", "diag", "invd", "u", "f")}
+            self._buf["cb"] = np.zeros(ncell if threed else 1, dtype=FLOAT)
+            self._buf["side"] = np.zeros(nside, dtype=FLOAT)
+            for name in ("x", "b", "d", "q"):
+                self._buf[name] = np.zeros(n0, dtype=FLOAT)
+            self._lv, self._key = lv, key
+        return self._lv, self._buf
+
+    def levels(self):
+        """Grid sizes (nx, ny, nz) of the hierarchy built by the last solve."""
+        return [tuple(int(v) for v in row[:3]) for row in self._lv]
+
+    def solve(self, beta_x, beta_y, beta_z, b, dx, bc, kappa=None, x0=None, rtol=1e-8, maxiter=200):
+        """Solve A p = b (p in the units of b*dx^2/beta, Pa for M5) to relative residual rtol."""
+        from . import SolveInfo
+
+        t0 = time.perf_counter()
+        nx, ny, nz, threed = check_shapes(beta_x, beta_y, beta_z, b.shape)
+        periodic, dirichlet = parse_bc(bc, threed)
+        singular = is_singular(dirichlet, kappa)
+        lv, B = self._storage((nx, ny, nz), periodic, threed)
+        n = nx * ny * nz
+        bx = np.ascontiguousarray(beta_x, dtype=FLOAT)
+        by = np.ascontiguousarray(beta_y, dtype=FLOAT)
+        bz = np.ascontiguousarray(beta_z, dtype=FLOAT) if threed else np.zeros((1, 1, 1))
+        kp = np.zeros((nx, ny, nz)) if kappa is None else np.ascontiguousarray(kappa, dtype=FLOAT)
+        fill_fine_coefficients(bx, by, bz, kp, 1.0 / (dx * dx), periodic, dirichlet, threed,
+                               B["cw"][:n], B["cs"][:n], B["cb"][:n] if threed else B["cb"][:0],
+                               B["kap"][:n], B["side"], lv[0, SIDE:SIDE + 6])
+        setup_hierarchy(lv, B["cw"], B["cs"], B["cb"], B["kap"], B["diag"], B["invd"], B["side"], threed, self.series)
+        q = lv[-1]
+        o, m = int(q[OFF]), int(q[NX] * q[NY] * q[NZ])
+        A = dense_coarse_matrix(B["cw"][o:o + m], B["cs"][o:o + m],
+                                B["cb"][o:o + m] if threed else B["cb"][:0],
+                                B["diag"][o:o + m], int(q[NX]), int(q[NY]), int(q[NZ]), threed)
+        if singular:
+            s = max(float(np.mean(np.diag(A))), 1e-300)
+            Ainv = np.linalg.inv(A + s / m) - 1.0 / (m * s)
+        else:
+            Ainv = np.linalg.inv(A)
+        t1 = time.perf_counter()
+
+        rhs, x = B["b"], B["x"]
+        rhs[:] = np.asarray(b, dtype=FLOAT).ravel()
+        if singular:
+            rhs -= rhs.mean()  # compatibility: only the zero-mean part of b is in range(A)
+        bnorm = float(np.linalg.norm(rhs))
+        if x0 is None:
+            x[:] = 0.0
+        else:
+            x[:] = np.asarray(x0, dtype=FLOAT).ravel()
+        if bnorm == 0.0:
+            x[:] = 0.0
+            return SolveInfo(np.zeros((nx, ny, nz)), 0, 0.0, True, t1 - t0, time.perf_counter() - t1)
+        it, _ = pcg(x, rhs, B["d"], B["q"], lv, B["cw"], B["cs"], B["cb"], B["diag"], B["invd"],
+                    B["u"], B["f"], Ainv, self.nu, self.omega, threed, singular, rtol * bnorm, int(maxiter))
+        if singular:
+            x -= x.mean()
+        # true residual, not the recursively updated one
+        q0 = B["q"]
+        apply_flat(x, q0, B["cw"][:n], B["cs"][:n], B["cb"][:n] if threed else B["cb"][:0],
+                   B["diag"][:n], nx, ny, nz, threed)
+        res = float(np.linalg.norm(rhs - q0)) / bnorm
+        p = x.reshape(nx, ny, nz).copy()
+        t2 = time.perf_counter()
+        return SolveInfo(p, int(it), res, bool(res <= rtol * (1.0 + 1e-6)), t1 - t0, t2 - t1)

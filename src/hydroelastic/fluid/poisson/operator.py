@@ -1,0 +1,281 @@
+"""The discrete variable-density pressure operator A of METHOD.md equation M5.
+
+M5 reads  div(grad p / rho) = div u*/dt [+ (p - p^n)/(rho c^2 dt^2)].  Written
+with the sign that makes it symmetric positive (semi-)definite, the cell-centred
+finite-volume form on a uniform grid of spacing dx is
+
+    (A p)_c = (1/dx^2) sum_f beta_f (p_c - p_nb(f)) + kappa_c p_c,
+
+with beta = 1/rho on the faces (m^3/kg) and kappa >= 0 the compressibility
+term (1/(rho c^2 dt^2)).  ``A p`` then has units of beta*p/m^2 (1/s^2 when p is
+in Pa).
+
+Storage used by the compiled kernels (here and in :mod:`.multigrid`): every
+cell-shaped array is flattened in C order, cell (i, j, k) at
+``c = (i*ny + j)*nz + k``.  Face coefficients are stored *per cell, on its low
+face*: ``cw[c]`` is the x-face between cells i-1 and i, already divided by dx^2.
+The high face of cell c is the low face of its (wrapped) neighbour, so one index
+serves both the neighbour value and the coefficient.  On non-periodic axes the
+boundary face coefficient is stored as 0, which makes the wrapped neighbour drop
+out; this is why the kernels never branch on boundary conditions.  Dirichlet
+faces add ``2 beta / dx^2`` to the diagonal through six per-side arrays.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+
+from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, prange
+
+_KINDS = ("neumann", "dirichlet", "periodic")
+
+#: Loops over fewer cells than this run serially: a parallel launch costs more.
+PARALLEL_MIN_CELLS = 4096
+
+
+def parse_bc(bc, threed: bool):
+    """Return (periodic[3], dirichlet[6]) flags from ``bc`` (dimensionless booleans).
+
+    ``dirichlet`` is ordered (x-lo, x-hi, y-lo, y-hi, z-lo, z-hi).  In 2D the
+    z axis is never coupled, whatever ``bc`` says for it.
+    """
+    axes = list(bc)
+    if len(axes) == 2:
+        axes.append(("neumann", "neumann"))
+    if len(axes) != 3:
+        raise ValueError("bc needs one (low, high) pair per axis")
+    periodic = np.zeros(3, dtype=np.bool_)
+    dirichlet = np.zeros(6, dtype=np.bool_)
+    for a, sides in enumerate(axes):
+        if isinstance(sides, str):
+            sides = (sides, sides)
+        lo, hi = (s.lower() for s in sides)
+        for s in (lo, hi):
+            if s not in _KINDS:
+                raise ValueError(f"unknown boundary condition {s!r}")
+        if (lo == "periodic") != (hi == "periodic"):
+            raise ValueError("periodic must be set on both sides of an axis")
+        if a == 2 and not threed:
+            continue  # 2D: no z-coupling, the z axis is neumann-like
+        periodic[a] = lo == "periodic"
+        dirichlet[2 * a] = lo == "dirichlet"
+        dirichlet[2 * a + 1] = hi == "dirichlet"
+    return periodic, dirichlet
+
+
+def check_shapes(beta_x, beta_y, beta_z, b_shape):
+    """Validate face-array shapes against the cell shape; return (nx, ny, nz, threed)."""
+    nx, ny, nz = b_shape
+    if beta_x.shape != (nx + 1, ny, nz) or beta_y.shape != (nx, ny + 1, nz):
+        raise ValueError("beta_x must be (nx+1, ny, nz) and beta_y (nx, ny+1, nz)")
+    threed = nz > 1
+    if threed and (beta_z is None or beta_z.shape != (nx, ny, nz + 1)):
+        raise ValueError("beta_z must be (nx, ny, nz+1) in 3D")
+    return nx, ny, nz, threed
+
+
+def is_singular(dirichlet, kappa) -> bool:
+    """True when A has the constants as null space (no dirichlet face, kappa == 0)."""
+    return (not dirichlet.any()) and (kappa is None or not np.any(kappa > 0.0))
+
+
+# --------------------------------------------------------------------------
+# Level-0 coefficients from the face betas
+# --------------------------------------------------------------------------
+@loop_driver
+def fill_fine_coefficients(beta_x, beta_y, beta_z, kappa, inv_dx2, periodic, dirichlet,
+                           threed, cw, cs, cb, kap, side, side_off):
+    """Fill low-face coefficients (1/(dx^2) * beta), kappa and dirichlet side terms."""
+    nx, ny, nz = kappa.shape
+    for i in prange(nx):
+        for j in range(ny):
+            for k in range(nz):
+                c = (i * ny + j) * nz + k
+                kap[c] = kappa[i, j, k]
+                # Face 0 couples cell 0 with cell n-1 only on a periodic axis
+                # (and not when n == 1: the cell would couple to itself).
+                if i > 0 or (periodic[0] and nx > 1):
+                    cw[c] = beta_x[i, j, k] * inv_dx2
+                else:
+                    cw[c] = 0.0
+                if j > 0 or (periodic[1] and ny > 1):
+                    cs[c] = beta_y[i, j, k] * inv_dx2
+                else:
+                    cs[c] = 0.0
+                if threed:
+                    if k > 0 or (periodic[2] and nz > 1):
+                        cb[c] = beta_z[i, j, k] * inv_dx2
+                    else:
+                        cb[c] = 0.0
+    # Dirichlet p = 0 on the face, ghost half a cell out: 2 beta / dx^2.
+    for j in range(ny):
+        for k in range(nz):
+            m = j * nz + k
+            side[side_off[0] + m] = 2.0 * beta_x[0, j, k] * inv_dx2 if dirichlet[0] else 0.0
+            side[side_off[1] + m] = 2.0 * beta_x[nx, j, k] * inv_dx2 if dirichlet[1] else 0.0
+    for i in range(nx):
+        for k in range(nz):
+            m = i * nz + k
+            side[side_off[2] + m] = 2.0 * beta_y[i, 0, k] * inv_dx2 if dirichlet[2] else 0.0
+            side[side_off[3] + m] = 2.0 * beta_y[i, ny, k] * inv_dx2 if dirichlet[3] else 0.0
+    for i in range(nx):
+        for j in range(ny):
+            m = i * ny + j
+            lo = 0.0
+            hi = 0.0
+            if threed:
+                if dirichlet[4]:
+                    lo = 2.0 * beta_z[i, j, 0] * inv_dx2
+                if dirichlet[5]:
+                    hi = 2.0 * beta_z[i, j, nz] * inv_dx2
+            side[side_off[4] + m] = lo
+            side[side_off[5] + m] = hi
+
+
+@loop_driver
+def fill_diagonal(nx, ny, nz, threed, cw, cs, cb, kap, side, side_off, diag, invd):
+    """Diagonal of A (1/s^2 per Pa) = sum of face coefficients + kappa + dirichlet terms."""
+    for i in prange(nx):
+        ip = i + 1 if i < nx - 1 else 0
+        for j in range(ny):
+            jp = j + 1 if j < ny - 1 else 0
+            for k in range(nz):
+                c = (i * ny + j) * nz + k
+                d = cw[c] + cw[(ip * ny + j) * nz + k] + cs[c] + cs[(i * ny + jp) * nz + k] + kap[c]
+                if threed:
+                    kp = k + 1 if k < nz - 1 else 0
+                    d += cb[c] + cb[(i * ny + j) * nz + kp]
+                if i == 0:
+                    d += side[side_off[0] + j * nz + k]
+                if i == nx - 1:
+                    d += side[side_off[1] + j * nz + k]
+                if j == 0:
+                    d += side[side_off[2] + i * nz + k]
+                if j == ny - 1:
+                    d += side[side_off[3] + i * nz + k]
+                if threed:
+                    if k == 0:
+                        d += side[side_off[4] + i * ny + j]
+                    if k == nz - 1:
+                        d += side[side_off[5] + i * ny + j]
+                diag[c] = d
+                # An isolated cell (n = 1 everywhere, singular) has d = 0.
+                invd[c] = 1.0 / d if d > 0.0 else 0.0
+
+
+# --------------------------------------------------------------------------
+# Applying A (and the residual) on flat arrays
+# --------------------------------------------------------------------------
+@cell_kernel
+def neighbour_sum(u, cw, cs, cb, c, sx, sy, i, j, k, nx, ny, nz, threed):
+    """Sum over faces of coefficient * neighbour value (same units as A p)."""
+    im = c - sx if i > 0 else c + (nx - 1) * sx
+    ip = c + sx if i < nx - 1 else c - (nx - 1) * sx
+    jm = c - sy if j > 0 else c + (ny - 1) * sy
+    jp = c + sy if j < ny - 1 else c - (ny - 1) * sy
+    s = cw[c] * u[im] + cw[ip] * u[ip] + cs[c] * u[jm] + cs[jp] * u[jp]
+    if threed:
+        km = c - 1 if k > 0 else c + nz - 1
+        kp = c + 1 if k < nz - 1 else c - nz + 1
+        s += cb[c] * u[km] + cb[kp] * u[kp]
+    return s
+
+
+@cell_kernel
+def _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed):
+    dot = 0.0
+    for j in range(ny):
+        for k in range(nz):
+            c = (i * ny + j) * nz + k
+            v = diag[c] * u[c] - neighbour_sum(u, cw, cs, cb, c, ny * nz, nz, i, j, k, nx, ny, nz, threed)
+            out[c] = v
+            dot += u[c] * v
+    return dot
+
+
+@loop_driver
+def apply_flat(u, out, cw, cs, cb, diag, nx, ny, nz, threed):
+    """out = A u on flat arrays; returns u . A u (units of A p times p)."""
+    dot = 0.0
+    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+        for i in prange(nx):
+            dot += _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed)
+    else:
+        for i in range(nx):
+            dot += _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed)
+    return dot
+
+
+def fine_level_arrays(beta_x, beta_y, beta_z, dx, bc, kappa, arrays=None):
+    """Build the level-0 flat coefficient arrays of A; returns a dict of arrays (1/(m^2) units)."""
+    nx, ny, nz = beta_y.shape[0], beta_x.shape[1], beta_x.shape[2]
+    threed = nz > 1
+    periodic, dirichlet = parse_bc(bc, threed)
+    n = nx * ny * nz
+    if arrays is None:
+        arrays = {name: np.empty(n, dtype=FLOAT) for name in ("cw", "cs", "cb", "kap", "diag", "invd")}
+        arrays["side"] = np.empty(2 * (ny * nz + nx * nz + nx * ny), dtype=FLOAT)
+    side_off = np.cumsum([0, ny * nz, ny * nz, nx * nz, nx * nz, nx * ny]).astype(np.int64)
+    bx = np.ascontiguousarray(beta_x, dtype=FLOAT)
+    by = np.ascontiguousarray(beta_y, dtype=FLOAT)
+    bz = np.ascontiguousarray(beta_z if threed else np.zeros((1, 1, 1)), dtype=FLOAT)
+    kp = np.zeros((nx, ny, nz), dtype=FLOAT) if kappa is None else np.ascontiguousarray(kappa, dtype=FLOAT)
+    inv_dx2 = 1.0 / (dx * dx)
+    fill_fine_coefficients(bx, by, bz, kp, inv_dx2, periodic, dirichlet, threed,
+                           arrays["cw"], arrays["cs"], arrays["cb"], arrays["kap"],
+                           arrays["side"], side_off)
+    fill_diagonal(nx, ny, nz, threed, arrays["cw"], arrays["cs"], arrays["cb"], arrays["kap"],
+                  arrays["side"], side_off, arrays["diag"], arrays["invd"])
+    return arrays
+
+
+def apply_operator(beta_x, beta_y, beta_z, p, dx, bc, kappa=None):
+    """Return A p on the cell grid (p in Pa, dx in m, beta in m^3/kg -> A p in 1/s^2)."""
+    nx, ny, nz, threed = check_shapes(beta_x, beta_y, beta_z, p.shape)
+    arr = fine_level_arrays(beta_x, beta_y, beta_z, dx, bc, kappa)
+    u = np.ascontiguousarray(p, dtype=FLOAT).ravel()
+    out = np.empty_like(u)
+    apply_flat(u, out, arr["cw"], arr["cs"], arr["cb"], arr["diag"], nx, ny, nz, threed)
+    return out.reshape(nx, ny, nz)
+
+
+def assemble_matrix(beta_x, beta_y, beta_z, dx, bc, kappa=None):
+    """Return A as a scipy CSR matrix over flattened cells (C order), entries in 1/m^2 * beta."""
+    nx, ny, nz = beta_y.shape[0], beta_x.shape[1], beta_x.shape[2]
+    threed = nz > 1
+    periodic, dirichlet = parse_bc(bc, threed)
+    n = nx * ny * nz
+    index = np.arange(n).reshape(nx, ny, nz)
+    inv_dx2 = 1.0 / (dx * dx)
+    rows, cols, vals = [], [], []
+    diag = np.zeros(n) if kappa is None else np.asarray(kappa, dtype=float).ravel().copy()
+    faces = [(0, beta_x), (1, beta_y)] + ([(2, beta_z)] if threed else [])
+    for axis, beta in faces:
+        m = index.shape[axis]
+        beta = np.asarray(beta, dtype=float)
+        # interior faces 1..m-1 join cells f-1 and f
+        take = lambda a, s: np.take(a, s, axis=axis)  # noqa: E731
+        lo_cells = [take(index, np.arange(0, m - 1))]
+        hi_cells = [take(index, np.arange(1, m))]
+        coef = [take(beta, np.arange(1, m)) * inv_dx2]
+        if periodic[axis] and m > 1:
+            lo_cells.append(take(index, [m - 1]))
+            hi_cells.append(take(index, [0]))
+            coef.append(take(beta, [0]) * inv_dx2)
+        a = np.concatenate([x.ravel() for x in lo_cells])
+        b = np.concatenate([x.ravel() for x in hi_cells])
+        c = np.concatenate([x.ravel() for x in coef])
+        np.add.at(diag, a, c)
+        np.add.at(diag, b, c)
+        rows += [a, b]
+        cols += [b, a]
+        vals += [-c, -c]
+        if dirichlet[2 * axis]:
+            np.add.at(diag, take(index, 0).ravel(), 2.0 * take(beta, 0).ravel() * inv_dx2)
+        if dirichlet[2 * axis + 1]:
+            np.add.at(diag, take(index, m - 1).ravel(), 2.0 * take(beta, m).ravel() * inv_dx2)
+    rows.append(np.arange(n))
+    cols.append(np.arange(n))
+    vals.append(diag)
+    A = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    return A.tocsr()

@@ -1,0 +1,130 @@
+"""The variable-density pressure equation (METHOD.md M5) and the projection of the velocity.
+
+    div( grad p / rho ) = div u* / dt  [ + (p - p^n) / (rho c^2 dt^2) ]      (M5)
+    u = u* - dt grad p / rho
+
+Written as the SPD system ``A p = b`` with ``A p = -div(beta grad p) + kappa p``,
+``beta = 1 / rho`` at the faces (arithmetic mean of the two cell densities) and
+``kappa`` the compressible-gas term. Postcondition of :func:`project`: the
+discrete divergence of the face velocity is zero to the solver tolerance.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..grid.boundary import BoundaryConditions, Outflow
+from ..grid.staggered import FACES, StaggeredGrid
+from ..operators.staggered_ops import divergence_faces_to_centres
+
+
+@dataclass
+class ProjectionInfo:
+    """What one pressure solve did: iterations, relative residual, seconds, and max |div u| after (1/s)."""
+
+    iterations: int
+    residual: float
+    converged: bool
+    seconds: float
+    max_divergence: float
+
+
+def reference_pressure(bcs: BoundaryConditions) -> float:
+    """The pressure (Pa) held on the open faces; all open faces must share it."""
+    values = {bc.pressure for row in bcs.faces for bc in row if isinstance(bc, Outflow)}
+    if len(values) > 1:
+        raise ValueError("all outflow faces must have the same pressure")
+    return values.pop() if values else 0.0
+
+
+def face_coefficients(grid: StaggeredGrid, rho: np.ndarray) -> list[np.ndarray]:
+    """beta = 1 / rho (m^3/kg) on every interior-or-boundary face, arrays without halos (Poisson layout)."""
+    g = grid.halo
+    nx, ny, nz = grid.cells
+    core = rho[g[0] - 1:g[0] + nx + 1, g[1] - 1:g[1] + ny + 1, max(g[2] - 1, 0):g[2] + nz + (1 if g[2] else 0)]
+    c = core
+    betas = []
+    sx = slice(1, -1)
+    szs = slice(1, -1) if grid.dimension == 3 else slice(None)
+    betas.append(2.0 / (c[:-1, sx, szs] + c[1:, sx, szs]))
+    betas.append(2.0 / (c[sx, :-1, szs] + c[sx, 1:, szs]))
+    if grid.dimension == 3:
+        betas.append(2.0 / (c[sx, sx, :-1] + c[sx, sx, 1:]))
+    else:
+        betas.append(np.zeros((nx, ny, 2)))
+    return betas
+
+
+def _ghosted(grid: StaggeredGrid, bc_kinds, p: np.ndarray, p_ref: float) -> np.ndarray:
+    """Interior pressure padded by one ghost cell per coupled axis, ghosts set by the pressure BC."""
+    pad = [(1, 1) if a < grid.dimension else (0, 0) for a in range(3)]
+    q = np.pad(p, pad, mode="edge")  # neumann ghosts: zero gradient
+    for a in range(grid.dimension):
+        lo, hi = bc_kinds[a]
+        sl = lambda idx: tuple(idx if d == a else slice(None) for d in range(3))
+        if lo == "periodic":
+            q[sl(0)] = q[sl(-2)]
+            q[sl(-1)] = q[sl(1)]
+            continue
+        if lo == "dirichlet":
+            q[sl(0)] = 2.0 * p_ref - q[sl(1)]
+        if hi == "dirichlet":
+            q[sl(-1)] = 2.0 * p_ref - q[sl(-2)]
+    return q
+
+
+def project(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt, solver, kappa=None,
+            rtol: float = 1e-8, maxiter: int = 200, gauge_weight=None) -> ProjectionInfo:
+    """Solve M5 for the pressure (Pa, written into ``p``) and make the face velocity divergence-free.
+
+    In a closed domain with an incompressible gas the pressure is fixed only up to a constant;
+    it is then shifted so that its ``gauge_weight``-weighted mean over the cells is zero (the
+    model passes the gas fraction: gauge pressure relative to the mean gas pressure).
+    """
+    g = grid.halo
+    lo, hi = grid.bounds()
+    interior = grid.interior()
+    u, v, w = vel
+    div = divergence_faces_to_centres(u, v, w, grid.dx, lo, hi, grid.sz)
+    bc_kinds = bcs.pressure_bc(grid.dimension)
+    p_ref = reference_pressure(bcs)
+    p_old = p[interior] - p_ref
+    b = -div[interior] / dt
+    if kappa is not None:
+        kappa = np.ascontiguousarray(kappa[interior])
+        b = b + kappa * p_old
+    betas = face_coefficients(grid, rho)
+    info = solver.solve(betas[0], betas[1], betas[2], np.ascontiguousarray(b), grid.dx, bc_kinds,
+                        kappa=kappa, x0=np.ascontiguousarray(p_old), rtol=rtol, maxiter=maxiter)
+    singular = kappa is None and not any("dirichlet" in sides for sides in bc_kinds)
+    if singular and gauge_weight is not None:
+        w = gauge_weight[interior]
+        if float(np.sum(w)) > 0.0:
+            info.p -= float(np.sum(w * info.p) / np.sum(w))
+    q = _ghosted(grid, bc_kinds, info.p, p_ref)
+    p[interior] = info.p + p_ref
+    # u = u* - dt beta grad p on the faces the momentum equation owns (walls and inflow keep theirs)
+    for a in range(grid.dimension):
+        sl_hi = tuple(slice(1, None) if d == a else (slice(1, -1) if d < grid.dimension else slice(None))
+                      for d in range(3))
+        sl_lo = tuple(slice(None, -1) if d == a else (slice(1, -1) if d < grid.dimension else slice(None))
+                      for d in range(3))
+        grad = (q[sl_hi] - q[sl_lo]) / grid.dx  # all faces 0..n of axis a
+        f_lo, f_hi = bcs.normal_face_range(grid, a)
+        arr = vel[a]
+        sel = [slice(g[d], g[d] + grid.cells[d]) for d in range(3)]
+        sel[a] = slice(f_lo, f_hi)
+        gsel = [slice(None)] * 3
+        gsel[a] = slice(f_lo - g[a], f_hi - g[a])
+        arr[tuple(sel)] -= dt * betas[a][tuple(gsel)] * grad[tuple(gsel)]
+        if bcs.periodic(a):
+            dst = [slice(g[d], g[d] + grid.cells[d]) for d in range(3)]
+            src = list(dst)
+            dst[a] = g[a] + grid.cells[a]
+            src[a] = g[a]
+            arr[tuple(dst)] = arr[tuple(src)]
+    div = divergence_faces_to_centres(u, v, w, grid.dx, lo, hi, grid.sz, out=div)
+    return ProjectionInfo(iterations=info.iterations, residual=info.residual, converged=info.converged,
+                          seconds=info.setup_seconds + info.solve_seconds,
+                          max_divergence=float(np.max(np.abs(div[interior]))))

@@ -1,0 +1,92 @@
+"""Viscous stress with variable viscosity and the Smagorinsky LES eddy viscosity (METHOD.md step 3).
+
+The viscous acceleration of velocity component ``c`` on its faces is the
+divergence of ``tau = mu (grad u + grad u^T)`` divided by the face density:
+normal stresses use ``mu`` at the cell centres either side, shear stresses the
+mean ``mu`` of the four cells around each cell edge. Written in this
+conservative form, a jump in viscosity across the interface keeps the
+tangential stress continuous.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..backend import cell_kernel, loop_driver, prange
+
+
+@cell_kernel
+def _viscous_cell(uc, ud0, ud1, mu, rho, i, j, k, c, d0, d1, sz, inv_dx2):
+    # offsets of the component's own axis and of the two transverse axes
+    ci, cj, ck = (1 if c == 0 else 0), (1 if c == 1 else 0), (1 if c == 2 else 0)
+    acc = 2.0 * (mu[i, j, k] * (uc[i + ci, j + cj, k + ck] - uc[i, j, k])
+                 - mu[i - ci, j - cj, k - ck] * (uc[i, j, k] - uc[i - ci, j - cj, k - ck]))
+    for t in range(2):
+        d = d0 if t == 0 else d1
+        if d == 2 and sz == 0:
+            continue
+        ud = ud0 if t == 0 else ud1
+        di, dj, dk = (1 if d == 0 else 0), (1 if d == 1 else 0), (1 if d == 2 else 0)
+        mu_hi = 0.25 * (mu[i - ci, j - cj, k - ck] + mu[i, j, k]
+                        + mu[i - ci + di, j - cj + dj, k - ck + dk] + mu[i + di, j + dj, k + dk])
+        s_hi = (uc[i + di, j + dj, k + dk] - uc[i, j, k]) \
+            + (ud[i + di, j + dj, k + dk] - ud[i + di - ci, j + dj - cj, k + dk - ck])
+        mu_lo = 0.25 * (mu[i - ci - di, j - cj - dj, k - ck - dk] + mu[i - di, j - dj, k - dk]
+                        + mu[i - ci, j - cj, k - ck] + mu[i, j, k])
+        s_lo = (uc[i, j, k] - uc[i - di, j - dj, k - dk]) + (ud[i, j, k] - ud[i - ci, j - cj, k - ck])
+        acc += mu_hi * s_hi - mu_lo * s_lo
+    rho_f = 0.5 * (rho[i - ci, j - cj, k - ck] + rho[i, j, k])
+    return acc * inv_dx2 / rho_f
+
+
+@loop_driver
+def _add_viscous(uc, ud0, ud1, mu, rho, out, c, d0, d1, lo0, lo1, lo2, hi0, hi1, hi2, sz, inv_dx2, dt):
+    for i in prange(lo0, hi0):
+        for j in range(lo1, hi1):
+            for k in range(lo2, hi2):
+                out[i, j, k] += dt * _viscous_cell(uc, ud0, ud1, mu, rho, i, j, k, c, d0, d1, sz, inv_dx2)
+
+
+def add_viscous_acceleration(vel, mu, rho, c, dx, dt, lo, hi, sz, out):
+    """Add ``dt`` times the viscous acceleration (m/s^2) of component ``c`` to ``out`` on its faces.
+
+    ``vel`` are the three face-velocity arrays (m/s), ``mu`` the cell-centre dynamic
+    viscosity (Pa s, LES included), ``rho`` the cell-centre density (kg/m^3).
+    """
+    d0, d1 = [d for d in range(3) if d != c]
+    _add_viscous(vel[c], vel[d0], vel[d1], mu, rho, out, c, d0, d1, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2],
+                 sz, 1.0 / (dx * dx), dt)
+
+
+@cell_kernel
+def _strain_rate_norm_cell(u, v, w, i, j, k, sz, inv_dx):
+    # |S| = sqrt(2 S_ij S_ij) at the cell centre: normal rates from the two faces,
+    # shear rates from central differences of the face velocities averaged to centres
+    sxx = (u[i + 1, j, k] - u[i, j, k]) * inv_dx
+    syy = (v[i, j + 1, k] - v[i, j, k]) * inv_dx
+    szz = (w[i, j, k + sz] - w[i, j, k]) * inv_dx * sz
+    h = 0.25 * inv_dx
+    dudy = h * (u[i, j + 1, k] + u[i + 1, j + 1, k] - u[i, j - 1, k] - u[i + 1, j - 1, k])
+    dvdx = h * (v[i + 1, j, k] + v[i + 1, j + 1, k] - v[i - 1, j, k] - v[i - 1, j + 1, k])
+    dudz = h * (u[i, j, k + sz] + u[i + 1, j, k + sz] - u[i, j, k - sz] - u[i + 1, j, k - sz])
+    dwdx = h * (w[i + 1, j, k] + w[i + 1, j, k + sz] - w[i - 1, j, k] - w[i - 1, j, k + sz]) * sz
+    dvdz = h * (v[i, j, k + sz] + v[i, j + 1, k + sz] - v[i, j, k - sz] - v[i, j + 1, k - sz])
+    dwdy = h * (w[i, j + 1, k] + w[i, j + 1, k + sz] - w[i, j - 1, k] - w[i, j - 1, k + sz]) * sz
+    sxy = 0.5 * (dudy + dvdx)
+    sxz = 0.5 * (dudz + dwdx)
+    syz = 0.5 * (dvdz + dwdy)
+    return np.sqrt(2.0 * (sxx * sxx + syy * syy + szz * szz + 2.0 * (sxy * sxy + sxz * sxz + syz * syz)))
+
+
+@loop_driver
+def _add_eddy_viscosity(u, v, w, rho, mu, lo0, lo1, lo2, hi0, hi1, hi2, sz, inv_dx, cs_dx2):
+    for i in prange(lo0, hi0):
+        for j in range(lo1, hi1):
+            for k in range(lo2, hi2):
+                mu[i, j, k] += rho[i, j, k] * cs_dx2 * _strain_rate_norm_cell(u, v, w, i, j, k, sz, inv_dx)
+
+
+def add_smagorinsky_viscosity(vel, rho, mu, smagorinsky, dx, lo, hi, sz):
+    """Add the Smagorinsky eddy viscosity rho (C_s dx)^2 |S| (Pa s) to ``mu`` at the interior cell centres."""
+    u, v, w = vel
+    _add_eddy_viscosity(u, v, w, rho, mu, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], sz, 1.0 / dx,
+                        (smagorinsky * dx) ** 2)

@@ -1,0 +1,240 @@
+"""Boundary conditions as data, and the one function that fills halos from them.
+
+Stencils never look at boundary conditions (DESIGN.md principle 3): before a
+kernel runs, :func:`fill_halos` writes every halo value — and the normal
+velocity on boundary faces — from the condition on each of the six faces.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .staggered import CENTRE, FACES, StaggeredGrid
+
+SIDES = ("low", "high")
+AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class Wall:
+    """A solid wall: no-slip (tangential velocity = ``velocity``, m/s) or free-slip; no flow through it."""
+
+    slip: bool = False
+    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Inflow:
+    """A face where fluid enters with a prescribed velocity ``velocity(t)`` (m/s, 3 components)."""
+
+    velocity: Callable[[float], Sequence[float]] = field(default=lambda t: (0.0, 0.0, 0.0))
+
+
+@dataclass(frozen=True)
+class Outflow:
+    """An open face: zero normal gradient of velocity and a fixed pressure ``pressure`` (Pa)."""
+
+    pressure: float = 0.0
+
+
+@dataclass(frozen=True)
+class Periodic:
+    """The face wraps onto the opposite face (set on both sides of the axis)."""
+
+
+@dataclass(frozen=True)
+class BoundaryConditions:
+    """The conditions on the six faces, ``faces[axis][side]`` with side 0 = low, 1 = high."""
+
+    faces: tuple[tuple[object, object], ...]
+
+    @classmethod
+    def closed(cls, slip: bool = True) -> "BoundaryConditions":
+        """All six faces walls (free-slip by default)."""
+        w = Wall(slip=slip)
+        return cls(((w, w), (w, w), (w, w)))
+
+    def periodic(self, axis: int) -> bool:
+        """Whether ``axis`` is periodic."""
+        return isinstance(self.faces[axis][0], Periodic)
+
+    def pressure_bc(self, dimension: int) -> tuple[tuple[str, str], ...]:
+        """Boundary kinds for the pressure equation per axis: neumann, dirichlet or periodic."""
+        out = []
+        for a in range(3):
+            if a >= dimension:
+                out.append(("neumann", "neumann"))
+                continue
+            row = []
+            for s in range(2):
+                bc = self.faces[a][s]
+                row.append("periodic" if isinstance(bc, Periodic) else
+                           "dirichlet" if isinstance(bc, Outflow) else "neumann")
+            out.append(tuple(row))
+        return tuple(out)
+
+    def normal_face_range(self, grid: StaggeredGrid, axis: int) -> tuple[int, int]:
+        """Storage range [lo, hi) of the faces normal to ``axis`` that the momentum equation updates.
+
+        Wall and inflow faces carry a prescribed normal velocity and are skipped;
+        an outflow face is an unknown; a periodic axis updates face ``lo`` and copies it to the far side.
+        """
+        g = grid.halo[axis]
+        n = grid.cells[axis]
+        lo_bc, hi_bc = self.faces[axis]
+        if isinstance(lo_bc, Periodic):
+            return g, g + n
+        lo = g if isinstance(lo_bc, Outflow) else g + 1
+        hi = g + n + 1 if isinstance(hi_bc, Outflow) else g + n
+        return lo, hi
+
+    def validate(self, dimension: int) -> None:
+        """Raise ValueError when a periodic face has no periodic partner."""
+        for a in range(dimension):
+            p0, p1 = (isinstance(b, Periodic) for b in self.faces[a])
+            if p0 != p1:
+                raise ValueError(f"periodic boundary on one side of {AXES[a]} only")
+
+
+def _ax(arr_ndim: int, axis: int, index) -> tuple:
+    sl = [slice(None)] * arr_ndim
+    sl[axis] = index
+    return tuple(sl)
+
+
+def _fill_axis(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, modes, values) -> None:
+    """Fill the halo of ``a`` along ``axis``: modes per side are even, odd, copy or periodic.
+
+    ``on_axis``: the array lives on faces normal to ``axis`` (boundary at a point index),
+    otherwise at centres along it (boundary half-way between two points).
+    For odd mode, ``values[side]`` is the boundary value the reflection is about.
+    """
+    if g == 0:
+        return
+    nd = a.ndim
+    if on_axis:
+        first, last = g, g + n  # boundary face indices
+        for side in range(2):
+            mode, val = modes[side], values[side]
+            for m in range(1, g + 1):
+                if side == 0:
+                    dst, src, wrap = first - m, first + m, last - m
+                    b = first
+                else:
+                    dst, src, wrap = last + m, last - m, first + m
+                    b = last
+                if mode == "periodic":
+                    a[_ax(nd, axis, dst)] = a[_ax(nd, axis, wrap)]
+                elif mode == "odd":
+                    a[_ax(nd, axis, dst)] = 2.0 * val - a[_ax(nd, axis, src)]
+                elif mode == "even":
+                    a[_ax(nd, axis, dst)] = a[_ax(nd, axis, src)]
+                else:  # copy: constant extension of the boundary value
+                    a[_ax(nd, axis, dst)] = a[_ax(nd, axis, b)]
+    else:
+        first, last = g, g + n - 1  # first and last interior points
+        for side in range(2):
+            mode, val = modes[side], values[side]
+            for m in range(g):
+                if side == 0:
+                    dst, src, wrap, b = first - 1 - m, first + m, last - m, first
+                else:
+                    dst, src, wrap, b = last + 1 + m, last - m, first + m, last
+                if mode == "periodic":
+                    a[_ax(nd, axis, dst)] = a[_ax(nd, axis, wrap)]
+                elif mode == "odd":
+                    a[_ax(nd, axis, dst)] = 2.0 * val - a[_ax(nd, axis, src)]
+                elif mode == "even":
+                    a[_ax(nd, axis, dst)] = a[_ax(nd, axis, src)]
+                else:
+                    a[_ax(nd, axis, dst)] = a[_ax(nd, axis, b)]
+
+
+def _velocity_modes(bcs: BoundaryConditions, comp: int, axis: int, t: float):
+    """Halo modes and reflection values of velocity component ``comp`` across the faces of ``axis``."""
+    modes, values = [], []
+    for side in range(2):
+        bc = bcs.faces[axis][side]
+        if isinstance(bc, Periodic):
+            modes.append("periodic"); values.append(0.0)
+        elif isinstance(bc, Wall):
+            if comp == axis:
+                modes.append("odd"); values.append(0.0)
+            elif bc.slip:
+                modes.append("even"); values.append(0.0)
+            else:
+                modes.append("odd"); values.append(float(bc.velocity[comp]))
+        elif isinstance(bc, Inflow):
+            vel = bc.velocity(t)
+            modes.append("copy" if comp == axis else "odd"); values.append(float(vel[comp]))
+        else:  # Outflow
+            modes.append("copy"); values.append(0.0)
+    return modes, values
+
+
+def set_boundary_normal_velocity(grid: StaggeredGrid, bcs: BoundaryConditions, comp_array: np.ndarray,
+                                 axis: int, t: float) -> None:
+    """Write the prescribed normal velocity (m/s) on the boundary faces of ``axis`` (walls 0, inflow U(t))."""
+    g, n = grid.halo[axis], grid.cells[axis]
+    nd = comp_array.ndim
+    for side, idx in ((0, g), (1, g + n)):
+        bc = bcs.faces[axis][side]
+        if isinstance(bc, Wall):
+            comp_array[_ax(nd, axis, idx)] = 0.0
+        elif isinstance(bc, Inflow):
+            comp_array[_ax(nd, axis, idx)] = float(bc.velocity(t)[axis])
+        elif isinstance(bc, Outflow):
+            # zero normal gradient: the open face takes the value of its inner neighbour
+            inner = g + 1 if side == 0 else g + n - 1
+            comp_array[_ax(nd, axis, idx)] = comp_array[_ax(nd, axis, inner)]
+        elif isinstance(bc, Periodic) and side == 1:
+            comp_array[_ax(nd, axis, idx)] = comp_array[_ax(nd, axis, g)]
+
+
+def fill_velocity_halos(grid: StaggeredGrid, bcs: BoundaryConditions, vel: Sequence[np.ndarray], t: float,
+                        grads: Sequence[np.ndarray] | None = None, set_normal: bool = True) -> None:
+    """Fill the halos of the face velocities (m/s) — and of their carried CIP gradients — from the BCs.
+
+    ``vel[c]`` lives on faces normal to axis ``c``; ``grads[c]`` has shape (3, *vel[c].shape).
+    With ``set_normal`` the prescribed normal velocity on wall and inflow faces is written first.
+    """
+    for c in range(grid.dimension):
+        if set_normal:
+            set_boundary_normal_velocity(grid, bcs, vel[c], c, t)
+        for axis in range(grid.dimension):
+            modes, values = _velocity_modes(bcs, c, axis, t)
+            g, n = grid.halo[axis], grid.cells[axis]
+            _fill_axis(vel[c], axis, g, n, c == axis, modes, values)
+            if grads is not None:
+                for d in range(grid.dimension):
+                    # a reflection flips the sign of the derivative along the axis for an even
+                    # extension and of the others for an odd one; copy keeps them as they are
+                    gm = []
+                    for m in modes:
+                        if m == "even":
+                            gm.append("odd" if d == axis else "even")
+                        elif m == "odd":
+                            gm.append("even" if d == axis else "odd")
+                        else:
+                            gm.append(m)
+                    _fill_axis(grads[c][d], axis, g, n, c == axis, gm, (0.0, 0.0))
+
+
+def fill_scalar_halos(grid: StaggeredGrid, bcs: BoundaryConditions, a: np.ndarray,
+                      grad: np.ndarray | None = None) -> None:
+    """Fill the halos of a cell-centred scalar with zero normal gradient (periodic axes wrap)."""
+    for axis in range(grid.dimension):
+        per = bcs.periodic(axis)
+        modes = ("periodic", "periodic") if per else ("even", "even")
+        g, n = grid.halo[axis], grid.cells[axis]
+        _fill_axis(a, axis, g, n, False, modes, (0.0, 0.0))
+        if grad is not None:
+            for d in range(grid.dimension):
+                gm = modes if per else (("odd", "odd") if d == axis else ("even", "even"))
+                _fill_axis(grad[d], axis, g, n, False, gm, (0.0, 0.0))
+
+
+__all__ = ["Wall", "Inflow", "Outflow", "Periodic", "BoundaryConditions", "fill_velocity_halos",
+           "fill_scalar_halos", "set_boundary_normal_velocity", "CENTRE", "FACES"]

@@ -1,0 +1,122 @@
+"""The staggered (MAC) grid: cell and face locations, halos, and the arrays that live on them.
+
+Layout and index conventions are drawn in ``docs/grid.md``: every array is 3D,
+storage index = logical index + halo, cell ``I`` has its low faces at storage
+``I`` and its high faces at ``I + 1``; a 2D grid has ``nz = 1``, no halo in z
+and a z stride of 0.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..backend import FLOAT
+
+HALO = 3  # CIP sweeps read two cells upwind beyond the rows they update in the halo
+
+CENTRE, XFACE, YFACE, ZFACE = "centre", "x-face", "y-face", "z-face"
+FACES = (XFACE, YFACE, ZFACE)
+
+
+@dataclass(frozen=True)
+class StaggeredGrid:
+    """A uniform Cartesian MAC grid of ``cells`` cubic cells of side ``dx`` (m) from ``origin`` (m)."""
+
+    cells: tuple[int, int, int]
+    dx: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    dimension: int = 2
+
+    def __post_init__(self):
+        cells = tuple(int(c) for c in self.cells)
+        if len(cells) == 2:
+            cells = cells + (1,)
+        object.__setattr__(self, "cells", cells)
+        origin = tuple(float(o) for o in self.origin) + (0.0,) * (3 - len(self.origin))
+        object.__setattr__(self, "origin", origin)
+        if self.dimension == 2 and cells[2] != 1:
+            raise ValueError("a 2D grid has exactly one cell in z")
+        if min(cells) < 1 or self.dx <= 0:
+            raise ValueError("grid needs at least one cell per axis and dx > 0")
+
+    # --- sizes -----------------------------------------------------------------------
+    @property
+    def halo(self) -> tuple[int, int, int]:
+        """Halo width per axis (cells): 2 in x and y, 2 in z only in 3D."""
+        return (HALO, HALO, HALO if self.dimension == 3 else 0)
+
+    @property
+    def sz(self) -> int:
+        """Stride of a z-neighbour in kernels: 1 in 3D, 0 in 2D (z differences vanish)."""
+        return 1 if self.dimension == 3 else 0
+
+    @property
+    def ncells(self) -> int:
+        """Number of interior cells."""
+        return int(np.prod(self.cells))
+
+    @property
+    def lengths(self) -> tuple[float, float, float]:
+        """Domain extent per axis (m); z extent of a 2D grid is one dx (unit depth per dx)."""
+        return tuple(n * self.dx for n in self.cells)
+
+    @property
+    def cell_volume(self) -> float:
+        """Volume of a cell (m^3 in 3D, m^2 per unit depth in 2D)."""
+        return self.dx ** self.dimension
+
+    def shape(self, location: str = CENTRE) -> tuple[int, int, int]:
+        """Storage shape (with halos) of an array at ``location``."""
+        g = self.halo
+        s = [n + 2 * h for n, h in zip(self.cells, g)]
+        if location != CENTRE:
+            s[FACES.index(location)] += 1
+        return tuple(s)
+
+    def interior(self, location: str = CENTRE) -> tuple[slice, slice, slice]:
+        """Storage slices of the interior points (faces: including both boundary faces)."""
+        g = self.halo
+        sl = [slice(h, h + n) for n, h in zip(self.cells, g)]
+        if location != CENTRE:
+            a = FACES.index(location)
+            sl[a] = slice(g[a], g[a] + self.cells[a] + 1)
+        return tuple(sl)
+
+    def bounds(self, location: str = CENTRE) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+        """Interior storage index range ``[lo, hi)`` per axis at ``location``, for kernels."""
+        sl = self.interior(location)
+        return tuple(s.start for s in sl), tuple(s.stop for s in sl)
+
+    # --- arrays and coordinates ------------------------------------------------------------
+    def zeros(self, location: str = CENTRE) -> np.ndarray:
+        """A zero array at ``location`` with halos."""
+        return np.zeros(self.shape(location), dtype=FLOAT)
+
+    def coordinates(self, location: str = CENTRE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """1D coordinates (m) of the storage points along x, y, z at ``location`` (halos included)."""
+        out = []
+        for a in range(3):
+            n = self.shape(location)[a]
+            offset = 0.0 if location != CENTRE and FACES.index(location) == a else 0.5
+            idx = np.arange(n) - self.halo[a] + offset
+            out.append(self.origin[a] + idx * self.dx)
+        return tuple(out)
+
+    def mesh(self, location: str = CENTRE, interior: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """3D coordinate arrays (m) of the points at ``location`` (interior only by default)."""
+        xs = self.coordinates(location)
+        if interior:
+            sl = self.interior(location)
+            xs = tuple(x[s] for x, s in zip(xs, sl))
+        return np.meshgrid(*xs, indexing="ij")
+
+    def cell_index(self, point) -> tuple[int, int, int]:
+        """Storage index of the cell that contains ``point`` (m), clamped to the interior."""
+        idx = []
+        for a in range(3):
+            x = point[a] if a < len(point) else self.origin[a] + 0.5 * self.dx
+            i = int(np.floor((x - self.origin[a]) / self.dx))
+            i = min(max(i, 0), self.cells[a] - 1)
+            idx.append(i + self.halo[a])
+        return tuple(idx)

@@ -1,0 +1,501 @@
+"""Typed case files: the pydantic schema of a case (physics apart from numerics), SI units throughout.
+
+Every field states its unit in its description (and in ``json_schema_extra["unit"]``) and carries its
+default and range, so the case-file reference can be generated from the schema. All models forbid
+unknown keys. Checks that need more than one field (vector lengths against ``domain.dimension``, whole
+cell counts, periodic pairs, probes inside the domain) run in ``Case``'s validator and raise
+:class:`CaseProblems`, which carries one ``(key, value, message)`` per problem so the loader can print
+one line for each.
+"""
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+NO_VALUE = object()  # marks a problem that has no single offending value to print
+
+AXES = "xyz"
+FACES = ("x_low", "x_high", "y_low", "y_high", "z_low", "z_high")
+POINT_QUANTITIES = ("pressure", "velocity_x", "velocity_y", "velocity_z", "speed", "phi_liquid", "density")
+LINE_QUANTITIES = ("liquid_front", "liquid_height")
+GLOBAL_QUANTITIES = ("liquid_volume", "kinetic_energy", "max_speed", "max_divergence")
+SHAPE_KEYS = {"box": ("lower", "upper"), "circle": ("center", "radius"), "sphere": ("center", "radius"),
+              "polygon": ("points",), "half-space": ("point", "normal")}
+GEOMETRY_KEYS = ("lower", "upper", "center", "radius", "points", "point", "normal")
+DEFAULT_GRAVITY = {2: [0.0, -9.81], 3: [0.0, 0.0, -9.81]}
+CELL_TOLERANCE = 1e-6  # relative distance of length/dx from a whole number
+
+
+class CaseProblems(ValueError):
+    """One or more problems found by a validator: ``problems`` is a list of (relative key, value, message)."""
+
+    def __init__(self, problems: list[tuple[str, Any, str]]):
+        self.problems = list(problems)
+        super().__init__("; ".join(f"{k}: {m}" if k else m for k, _, m in self.problems))
+
+
+def _field(default: Any = ..., *, unit: str, doc: str, **constraints: Any) -> Any:
+    """A pydantic Field whose description ends with its unit in brackets ('1' = dimensionless)."""
+    text = f"{doc} [{unit}]" if unit else doc
+    return Field(default, description=text, json_schema_extra={"unit": unit}, **constraints)
+
+
+def _fmt(v: float) -> str:
+    """A float as short text (6 significant digits)."""
+    return f"{v:.6g}"
+
+
+class _Model(BaseModel):
+    """Common settings: unknown keys are errors, no silent type coercion, floats must be finite."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+
+class Domain(_Model):
+    """The box the grid fills, and gravity."""
+
+    dimension: Literal[2, 3] = _field(unit="1", doc="number of space dimensions: 2 or 3")
+    lower: list[float] = _field(unit="m", doc="lower corner of the domain, one coordinate per dimension")
+    upper: list[float] = _field(unit="m", doc="upper corner of the domain, each coordinate above lower's")
+    gravity: list[float] | None = _field(
+        None, unit="m/s^2", doc="gravitational acceleration vector; default (0, -9.81) in 2D, (0, 0, -9.81) in 3D")
+
+    @field_validator("dimension", mode="before")
+    @classmethod
+    def _integer_dimension(cls, value: Any) -> Any:
+        """Reject 2.0 or true: the dimension is the integer 2 or 3."""
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise CaseProblems([("", value, "must be the integer 2 or 3")])
+        return value
+
+    @model_validator(mode="after")
+    def _check(self) -> Domain:
+        """Vector lengths match the dimension, upper > lower, gravity filled in."""
+        d, problems = self.dimension, []
+        for key in ("lower", "upper", "gravity"):
+            vec = getattr(self, key)
+            if vec is not None and len(vec) != d:
+                problems.append((key, vec, f"needs {d} components (domain.dimension = {d}), got {len(vec)}"))
+        if not problems:
+            for axis, (lo, hi) in enumerate(zip(self.lower, self.upper)):
+                if not hi > lo:
+                    problems.append(("upper", self.upper, f"upper {AXES[axis]} ({_fmt(hi)} m) must exceed "
+                                                          f"lower {AXES[axis]} ({_fmt(lo)} m)"))
+                elif not math.isfinite(hi - lo):
+                    problems.append(("upper", self.upper, "domain size is not a finite number"))
+        if problems:
+            raise CaseProblems(problems)
+        if self.gravity is None:
+            self.gravity = list(DEFAULT_GRAVITY[d])
+        return self
+
+    @property
+    def lengths(self) -> list[float]:
+        """Domain size along each axis (m)."""
+        return [hi - lo for lo, hi in zip(self.lower, self.upper)]
+
+
+class Grid(_Model):
+    """The uniform Cartesian staggered grid."""
+
+    dx: float = _field(unit="m", doc="cell size, the same along every axis; domain lengths / dx must be whole", gt=0)
+    max_cells: int = _field(50_000_000, unit="1", doc="guard: refuse a grid with more cells than this", gt=0)
+
+
+class Time(_Model):
+    """End time and time-step control."""
+
+    end: float = _field(unit="s", doc="end time of the run", gt=0)
+    cfl: float = _field(0.25, unit="1", doc="advective CFL number, 0 < cfl <= 1", gt=0, le=1)
+    max_dt: float = _field(1e-3, unit="s", doc="largest time step allowed", gt=0)
+    min_dt: float = _field(1e-10, unit="s", doc="time-step floor: a step below it counts as divergence", gt=0)
+    adaptive: bool = _field(True, unit="", doc="adapt the step to the CFL, viscous and gravity limits")
+
+    @model_validator(mode="after")
+    def _check(self) -> Time:
+        """The floor lies below the ceiling."""
+        if not self.min_dt < self.max_dt:
+            raise CaseProblems([("min_dt", self.min_dt, f"must be smaller than time.max_dt = {_fmt(self.max_dt)} s")])
+        return self
+
+
+class Fluid(_Model):
+    """One fluid phase: at most one gas and one liquid per case."""
+
+    name: str = _field(unit="", doc="a name for the fluid, e.g. 'water'", min_length=1, max_length=64)
+    phase: Literal["gas", "liquid"] = _field(unit="", doc="which phase the fluid is: 'gas' or 'liquid'")
+    density: float = _field(unit="kg/m^3", doc="density", gt=0)
+    viscosity: float = _field(unit="Pa s", doc="dynamic viscosity", ge=0)
+    sound_speed: float | None = _field(
+        None, unit="m/s", doc="speed of sound, gas only: enables C-CUP's compressibility term (M5)", gt=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> Fluid:
+        """Only a gas may have a sound speed."""
+        if self.sound_speed is not None and self.phase == "liquid":
+            raise CaseProblems([("sound_speed", self.sound_speed,
+                                 "only a gas may have a sound speed (the liquid is incompressible)")])
+        return self
+
+
+class Region(_Model):
+    """A shape filled with one phase at t = 0; later regions overwrite earlier ones."""
+
+    phase: Literal["gas", "liquid"] = _field(unit="", doc="the phase that fills the shape")
+    shape: Literal["box", "circle", "sphere", "polygon", "half-space"] = _field(unit="", doc="kind of shape")
+    lower: list[float] | None = _field(None, unit="m", doc="box: lower corner")
+    upper: list[float] | None = _field(None, unit="m", doc="box: upper corner")
+    center: list[float] | None = _field(None, unit="m", doc="circle (2D) or sphere (3D): centre")
+    radius: float | None = _field(None, unit="m", doc="circle or sphere: radius", gt=0)
+    points: list[list[float]] | None = _field(None, unit="m", doc="polygon (2D): vertices [[x, y], ...], >= 3")
+    point: list[float] | None = _field(None, unit="m", doc="half-space: a point on its bounding plane")
+    normal: list[float] | None = _field(
+        None, unit="1", doc="half-space: plane normal; the phase fills where (x - point).normal < 0")
+    velocity: list[float] | None = _field(None, unit="m/s", doc="initial velocity inside the region")
+
+    @model_validator(mode="after")
+    def _check(self) -> Region:
+        """The keys the shape needs are given; keys of other shapes are not."""
+        needed, problems = SHAPE_KEYS[self.shape], []
+        for key in GEOMETRY_KEYS:
+            value = getattr(self, key)
+            if key in needed and value is None:
+                problems.append((key, NO_VALUE, f"missing: shape '{self.shape}' needs {', '.join(needed)}"))
+            elif key not in needed and value is not None:
+                problems.append((key, value, f"not used by shape '{self.shape}' (it takes {', '.join(needed)})"))
+        if problems:
+            raise CaseProblems(problems)
+        return self
+
+
+class WallBoundary(_Model):
+    """A solid wall: no-slip (default) or free-slip, optionally moving along itself."""
+
+    type: Literal["wall"] = _field("wall", unit="", doc="boundary kind")
+    slip: bool = _field(False, unit="", doc="free-slip (true) or no-slip (false)")
+    velocity: list[float] | None = _field(
+        None, unit="m/s", doc="tangential wall velocity (e.g. a moving lid); its normal component must be 0")
+
+
+class InflowBoundary(_Model):
+    """A prescribed inflow velocity: constant (with a ramp) or a table in time."""
+
+    type: Literal["inflow"] = _field(unit="", doc="boundary kind")
+    velocity: list[float] | None = _field(None, unit="m/s", doc="inflow velocity vector (or give table)")
+    ramp_time: float = _field(0.0, unit="s", doc="linear ramp of velocity from 0 over this time", ge=0)
+    table: list[list[float]] | None = _field(
+        None, unit="s, m/s", doc="rows [t, u, v(, w)], piecewise-linear in time (or give velocity)")
+
+    @model_validator(mode="after")
+    def _check(self) -> InflowBoundary:
+        """Exactly one of velocity and table; table times increase."""
+        if (self.velocity is None) == (self.table is None):
+            raise CaseProblems([("", NO_VALUE, "an inflow needs either velocity or table (exactly one)")])
+        if self.table is not None:
+            if not self.table:
+                raise CaseProblems([("table", self.table, "needs at least one row [t, u, v(, w)]")])
+            times = [row[0] if row else math.nan for row in self.table]
+            if any(not b > a for a, b in zip(times, times[1:])):
+                raise CaseProblems([("table", NO_VALUE, "times (first column) must increase strictly")])
+        return self
+
+
+class OutflowBoundary(_Model):
+    """An open boundary held at a reference pressure."""
+
+    type: Literal["outflow"] = _field(unit="", doc="boundary kind")
+    pressure: float = _field(0.0, unit="Pa", doc="reference pressure at the boundary")
+
+
+class PeriodicBoundary(_Model):
+    """Periodic: must be set on both faces of an axis."""
+
+    type: Literal["periodic"] = _field(unit="", doc="boundary kind")
+
+
+Boundary = Annotated[Union[WallBoundary, InflowBoundary, OutflowBoundary, PeriodicBoundary],
+                     Field(discriminator="type")]
+BOUNDARY_TYPES = {"wall": WallBoundary, "inflow": InflowBoundary, "outflow": OutflowBoundary,
+                  "periodic": PeriodicBoundary}
+DEFAULT_FACE = {"type": "wall", "slip": True}
+
+
+def _free_slip_wall() -> WallBoundary:
+    """The default face: a free-slip wall."""
+    return WallBoundary(slip=True)
+
+
+def _face(axis: str, side: str) -> Any:
+    """Field for one face; default free-slip wall."""
+    return Field(default_factory=_free_slip_wall, description=f"the {side} {axis} face; default free-slip wall",
+                 json_schema_extra={"unit": ""})
+
+
+class Boundaries(_Model):
+    """Boundary condition on each face of the domain, chosen by ``type``."""
+
+    x_low: Boundary = _face("x", "low")
+    x_high: Boundary = _face("x", "high")
+    y_low: Boundary = _face("y", "low")
+    y_high: Boundary = _face("y", "high")
+    z_low: Boundary | None = Field(None, description="the low z face (3D only); default free-slip wall",
+                                   json_schema_extra={"unit": ""})
+    z_high: Boundary | None = Field(None, description="the high z face (3D only); default free-slip wall",
+                                    json_schema_extra={"unit": ""})
+
+
+class Numerics(_Model):
+    """Numerical choices, apart from the physics."""
+
+    advection: Literal["cip"] = _field("cip", unit="", doc="advection scheme (M3)")
+    poisson: Literal["mgpcg", "pyamg"] = _field("mgpcg", unit="", doc="pressure Poisson solver (M5)")
+    poisson_rtol: float = _field(1e-8, unit="1", doc="relative residual tolerance of the Poisson solve", gt=0, lt=1)
+    poisson_maxiter: int = _field(200, unit="1", doc="iteration limit of the Poisson solve", ge=1, le=100_000)
+    les: bool = _field(True, unit="", doc="Smagorinsky LES sub-grid viscosity")
+    smagorinsky: float = _field(0.15, unit="1", doc="Smagorinsky constant C_s", ge=0, le=0.5)
+    compressible_gas: bool = _field(True, unit="", doc="use the gas sound speed in M5 when one is given")
+    threads: int | None = _field(None, unit="1", doc="number of threads; default: all cores", ge=1, le=4096)
+    seed: int = _field(0, unit="1", doc="seed of the random generator (particle seeding)", ge=0)
+
+
+class Probe(_Model):
+    """A time series written to series.csv: a value at a point, along a line, or over the domain."""
+
+    name: str = _field(unit="", doc="column name, unique, letters digits _ . -", pattern=r"^[A-Za-z0-9_.-]+$",
+                       max_length=64)
+    quantity: Literal["pressure", "velocity_x", "velocity_y", "velocity_z", "speed", "phi_liquid", "density",
+                      "liquid_front", "liquid_height", "liquid_volume", "kinetic_energy", "max_speed",
+                      "max_divergence"] = _field(unit="", doc="what to measure")
+    point: list[float] | None = _field(
+        None, unit="m", doc="where: the point of a point quantity; liquid_front scans +x from it, "
+                            "liquid_height scans up the last axis (+y in 2D) from it; none for global quantities")
+
+    @model_validator(mode="after")
+    def _check(self) -> Probe:
+        """Point and line quantities need a point; global ones take none."""
+        if self.quantity in GLOBAL_QUANTITIES and self.point is not None:
+            raise CaseProblems([("point", self.point, f"'{self.quantity}' is a global quantity: it takes no point")])
+        if self.quantity not in GLOBAL_QUANTITIES and self.point is None:
+            raise CaseProblems([("point", NO_VALUE, f"missing: '{self.quantity}' needs a point")])
+        return self
+
+
+class Output(_Model):
+    """What is written, and how often."""
+
+    interval: float = _field(0.01, unit="s", doc="time between series.csv rows (probes)", gt=0)
+    fields_interval: float | None = _field(
+        None, unit="s", doc="time between VTK field files; default 10 x interval; 0 disables", ge=0)
+    figures: bool = _field(True, unit="", doc="draw figures at the end of the run")
+    float32_fields: bool = _field(False, unit="", doc="write fields in single precision")
+
+    @model_validator(mode="after")
+    def _fill(self) -> Output:
+        """Default fields_interval = 10 x interval."""
+        if self.fields_interval is None:
+            self.fields_interval = 10.0 * self.interval
+        return self
+
+
+def _cell_counts(lengths: list[float], dx: float) -> list[float]:
+    """Domain lengths / dx, as floats (inf when the ratio overflows)."""
+    out = []
+    for length in lengths:
+        try:
+            out.append(length / dx)
+        except (OverflowError, ZeroDivisionError):
+            out.append(math.inf)
+    return out
+
+
+def _whole(n: float) -> bool:
+    """Whether a cell count is a whole number >= 1 within CELL_TOLERANCE."""
+    return math.isfinite(n) and round(n) >= 1 and abs(n - round(n)) <= CELL_TOLERANCE * max(n, 1.0)
+
+
+def suggest_dx(lengths: list[float], dx: float, tries: int = 20000) -> float | None:
+    """The dx closest to ``dx`` that divides every domain length into a whole number of cells (None if none)."""
+    n0 = lengths[0] / dx
+    if not math.isfinite(n0) or n0 > 1e9:
+        return None
+    base = max(1, int(n0))
+    for step in range(tries):
+        for n in (base + step, base - step + 1) if step else (base, base + 1):
+            if n >= 1:
+                d = lengths[0] / n
+                if all(_whole(c) for c in _cell_counts(lengths, d)):
+                    return d
+    return None
+
+
+class Case(_Model):
+    """A complete case: domain, grid, time, fluids and initial regions, boundaries, numerics, probes, output."""
+
+    name: str = _field(unit="", doc="case name (run directory runs/<name>)", pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$",
+                       max_length=100)
+    description: str = _field("", unit="", doc="what the case is; the first line is its summary")
+    expected_runtime: str = _field("", unit="", doc="rough wall time, e.g. '40 s on 2 cores'")
+    domain: Domain = Field(description="the box domain and gravity", json_schema_extra={"unit": ""})
+    grid: Grid = Field(description="the grid", json_schema_extra={"unit": ""})
+    time: Time = Field(description="end time and time-step control", json_schema_extra={"unit": ""})
+    fluids: list[Fluid] = Field(min_length=1, max_length=2, description="the fluids, at most one per phase",
+                                json_schema_extra={"unit": ""})
+    regions: list[Region] = Field(default_factory=list, description="initial phase regions, later overwrite earlier",
+                                  json_schema_extra={"unit": ""})
+    bodies: list[dict] = Field(default_factory=list, description="solid bodies (not supported yet)",
+                               json_schema_extra={"unit": ""})
+    boundaries: Boundaries = Field(default_factory=Boundaries, description="boundary conditions per face",
+                                   json_schema_extra={"unit": ""})
+    numerics: Numerics = Field(default_factory=Numerics, description="numerical settings",
+                               json_schema_extra={"unit": ""})
+    probes: list[Probe] = Field(default_factory=list, description="time series to record",
+                                json_schema_extra={"unit": ""})
+    output: Output = Field(default_factory=Output, description="output settings", json_schema_extra={"unit": ""})
+
+    @field_validator("bodies")
+    @classmethod
+    def _no_bodies(cls, bodies: list[dict]) -> list[dict]:
+        """Bodies arrive with the SPH solid."""
+        if bodies:
+            raise CaseProblems([("", NO_VALUE, "bodies are not supported yet (coming with the SPH solid)")])
+        return bodies
+
+    @model_validator(mode="after")
+    def _check(self) -> Case:
+        """Cross-section checks: cell counts, fluids, regions, boundaries, probes; fill 3D z faces."""
+        problems = (self._grid_problems() + self._fluid_problems() + self._region_problems()
+                    + self._boundary_problems() + self._probe_problems())
+        if problems:
+            raise CaseProblems(problems)
+        if self.domain.dimension == 3:
+            for face in ("z_low", "z_high"):
+                if getattr(self.boundaries, face) is None:
+                    setattr(self.boundaries, face, _free_slip_wall())
+        return self
+
+    @property
+    def cells(self) -> tuple[int, int, int]:
+        """Cells along x, y, z (nz = 1 in 2D)."""
+        n = [int(round(c)) for c in _cell_counts(self.domain.lengths, self.grid.dx)]
+        return (n[0], n[1], n[2] if len(n) == 3 else 1)
+
+    @property
+    def phases(self) -> dict[str, Fluid]:
+        """The fluids by phase name."""
+        return {f.phase: f for f in self.fluids}
+
+    def _grid_problems(self) -> list[tuple[str, Any, str]]:
+        """Whole cell counts, within max_cells."""
+        lengths, dx = self.domain.lengths, self.grid.dx
+        counts = _cell_counts(lengths, dx)
+        if all(_whole(c) for c in counts):
+            total = math.prod(int(round(c)) for c in counts)
+            if total > self.grid.max_cells:
+                return [("grid.dx", dx, f"gives {total} cells, more than grid.max_cells = {self.grid.max_cells}")]
+            return []
+        text = ", ".join(_fmt(v) for v in lengths)
+        ratio = ", ".join(_fmt(c) for c in counts)
+        hint = suggest_dx(lengths, dx)
+        if hint is not None:
+            shape = " x ".join(str(int(round(c))) for c in _cell_counts(lengths, hint))
+            tip = f"try dx = {hint:.10g} ({shape} cells)"
+        else:
+            tip = "no nearby dx divides them all: adjust domain.upper"
+        return [("grid.dx", dx, f"domain lengths {text} m are not whole multiples of dx ({ratio} cells); {tip}")]
+
+    def _fluid_problems(self) -> list[tuple[str, Any, str]]:
+        """At most one fluid per phase, unique names."""
+        problems, seen, names = [], set(), set()
+        for i, f in enumerate(self.fluids):
+            if f.phase in seen:
+                problems.append((f"fluids.{i}.phase", f.phase, f"a second {f.phase}: at most one fluid per phase"))
+            if f.name in names:
+                problems.append((f"fluids.{i}.name", f.name, "duplicate fluid name"))
+            seen.add(f.phase)
+            names.add(f.name)
+        return problems
+
+    def _region_problems(self) -> list[tuple[str, Any, str]]:
+        """Region vectors match the dimension; shapes fit the dimension; the phase is defined."""
+        d, problems, phases = self.domain.dimension, [], {f.phase for f in self.fluids}
+        for i, r in enumerate(self.regions):
+            at = f"regions.{i}"
+            if r.phase not in phases:
+                problems.append((f"{at}.phase", r.phase, f"no {r.phase} is defined in [[fluids]]"))
+            if r.shape == "circle" and d != 2:
+                problems.append((f"{at}.shape", r.shape, "a circle is 2D: use 'sphere' in 3D"))
+            if r.shape == "sphere" and d != 3:
+                problems.append((f"{at}.shape", r.shape, "a sphere is 3D: use 'circle' in 2D"))
+            if r.shape == "polygon" and d != 2:
+                problems.append((f"{at}.shape", r.shape, "polygons exist only in 2D"))
+            for key in ("lower", "upper", "center", "point", "normal", "velocity"):
+                vec = getattr(r, key)
+                if vec is not None and len(vec) != d:
+                    problems.append((f"{at}.{key}", vec, f"needs {d} components (domain.dimension = {d})"))
+            if r.points is not None:
+                if len(r.points) < 3:
+                    problems.append((f"{at}.points", r.points, "a polygon needs at least 3 points"))
+                if any(len(p) != 2 for p in r.points):
+                    problems.append((f"{at}.points", NO_VALUE, "each polygon point needs 2 components [x, y]"))
+            box_ok = r.shape == "box" and len(r.lower) == d and len(r.upper) == d
+            if box_ok and any(not hi > lo for lo, hi in zip(r.lower, r.upper)):
+                problems.append((f"{at}.upper", r.upper, "each coordinate must exceed lower's"))
+            if r.normal is not None and not any(c != 0 for c in r.normal):
+                problems.append((f"{at}.normal", r.normal, "the normal must not be zero"))
+        return problems
+
+    def _boundary_problems(self) -> list[tuple[str, Any, str]]:
+        """z faces only in 3D, periodic on both sides, vector lengths, tangential wall velocity."""
+        d, b, problems = self.domain.dimension, self.boundaries, []
+        if d == 2:
+            for face in ("z_low", "z_high"):
+                if getattr(b, face) is not None:
+                    problems.append((f"boundaries.{face}", NO_VALUE, "z boundaries exist only in 3D "
+                                                                     "(domain.dimension = 2)"))
+        for axis_index, axis in enumerate(AXES[:d]):
+            low, high = getattr(b, f"{axis}_low"), getattr(b, f"{axis}_high")
+            if low is None or high is None:
+                continue
+            if (low.type == "periodic") != (high.type == "periodic"):
+                one = f"{axis}_low" if low.type == "periodic" else f"{axis}_high"
+                problems.append((f"boundaries.{one}.type", "periodic",
+                                 f"periodic must be set on both {axis}_low and {axis}_high"))
+            for side, face in (("low", low), ("high", high)):
+                at = f"boundaries.{axis}_{side}"
+                vec = getattr(face, "velocity", None)
+                if vec is not None and len(vec) != d:
+                    problems.append((f"{at}.velocity", vec, f"needs {d} components (domain.dimension = {d})"))
+                elif isinstance(face, WallBoundary) and vec is not None and vec[axis_index] != 0:
+                    problems.append((f"{at}.velocity", vec, f"a wall moves only along itself: the {axis} "
+                                                            "component must be 0"))
+                table = getattr(face, "table", None)
+                if table is not None and any(len(row) != d + 1 for row in table):
+                    problems.append((f"{at}.table", NO_VALUE, f"each row needs {d + 1} numbers [t, "
+                                                              f"{', '.join('uvw'[:d])}]"))
+        return problems
+
+    def _probe_problems(self) -> list[tuple[str, Any, str]]:
+        """Unique names; points inside the domain with the right length; quantities that exist."""
+        d, problems, names = self.domain.dimension, [], set()
+        lo, hi = self.domain.lower, self.domain.upper
+        for i, p in enumerate(self.probes):
+            at = f"probes.{i}"
+            if p.name in names:
+                problems.append((f"{at}.name", p.name, "duplicate probe name"))
+            names.add(p.name)
+            if p.quantity == "velocity_z" and d != 3:
+                problems.append((f"{at}.quantity", p.quantity, "velocity_z exists only in 3D"))
+            if (p.quantity.startswith("liquid") or p.quantity == "phi_liquid") and "liquid" not in self.phases:
+                problems.append((f"{at}.quantity", p.quantity, "needs a liquid in [[fluids]]"))
+            if p.point is None:
+                continue
+            if len(p.point) != d:
+                problems.append((f"{at}.point", p.point, f"needs {d} components (domain.dimension = {d})"))
+                continue
+            slack = [1e-9 * (b - a) for a, b in zip(lo, hi)]
+            if any(not (a - s <= x <= b + s) for x, a, b, s in zip(p.point, lo, hi, slack)):
+                box = ", ".join(f"{AXES[k]} in [{_fmt(a)}, {_fmt(b)}]" for k, (a, b) in enumerate(zip(lo, hi)))
+                problems.append((f"{at}.point", p.point, f"outside the domain ({box} m)"))
+        return problems

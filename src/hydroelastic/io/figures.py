@@ -1,0 +1,95 @@
+"""Figures of a run, made from the files of its run directory alone (series.csv, fields/*.vti)."""
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from .series import read_series
+from .vtk import read_vti
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def plot_series(run_dir: Path, path: Path) -> Path | None:
+    """One panel per series.csv column against time (s); returns the PNG path, or None without data."""
+    csv = run_dir / "series.csv"
+    if not csv.exists():
+        return None
+    data = read_series(csv)
+    cols = [c for c in data if c != "time"]
+    if not cols or len(data["time"]) < 2:
+        return None
+    plt = _pyplot()
+    ncol = 2 if len(cols) > 1 else 1
+    nrow = int(np.ceil(len(cols) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.5 * ncol, 2.6 * nrow), squeeze=False, sharex=True)
+    for ax, c in zip(axes.ravel(), cols):
+        ax.plot(data["time"], data[c], lw=1.4)
+        ax.set_title(c, fontsize=10)
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[len(cols):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _pvd_entries(pvd: Path) -> list[tuple[float, Path]]:
+    root = ET.parse(pvd).getroot()
+    return [(float(e.get("timestep")), pvd.parent / e.get("file")) for e in root.iter("DataSet")]
+
+
+def plot_snapshots(run_dir: Path, path: Path, count: int = 4) -> Path | None:
+    """Liquid fraction with velocity arrows at ``count`` field-output times (a 2D cut in 3D)."""
+    pvd = run_dir / "fields" / "fluid.pvd"
+    if not pvd.exists():
+        return None
+    entries = [(t, f) for t, f in _pvd_entries(pvd) if f.exists()]
+    if not entries:
+        return None
+    pick = np.unique(np.linspace(0, len(entries) - 1, min(count, len(entries))).round().astype(int))
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(pick), 1, figsize=(7, 2.4 * len(pick) + 0.4), squeeze=False)
+    for ax, n in zip(axes[:, 0], pick):
+        t, f = entries[n]
+        origin, spacing, cells, data = read_vti(f)
+        k = cells[2] // 2
+        phi = data["phi_liquid"][:, :, k]
+        vel = data["velocity"][:, :, k, :]
+        nx, ny = phi.shape
+        dx = spacing[0]
+        extent = (origin[0], origin[0] + nx * dx, origin[1], origin[1] + ny * spacing[1])
+        im = ax.imshow(phi.T, origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=1, aspect="equal")
+        step = max(1, max(nx, ny) // 30)
+        xs = origin[0] + (np.arange(nx) + 0.5) * dx
+        ys = origin[1] + (np.arange(ny) + 0.5) * spacing[1]
+        X, Y = np.meshgrid(xs[::step], ys[::step], indexing="ij")
+        U, V = vel[::step, ::step, 0], vel[::step, ::step, 1]
+        if np.any(U) or np.any(V):
+            ax.quiver(X, Y, U, V, color="k", alpha=0.6, width=0.002)
+        ax.set_title(f"t = {t:.4f} s", fontsize=10)
+        ax.set_ylabel("y (m)")
+    axes[-1, 0].set_xlabel("x (m)")
+    fig.colorbar(im, ax=axes[:, 0].tolist(), label="liquid fraction", shrink=0.8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def make_run_figures(run_dir) -> list[Path]:
+    """Write every figure of a run into run_dir/figures/ from its files; returns the PNG paths."""
+    run_dir = Path(run_dir)
+    out = run_dir / "figures"
+    out.mkdir(exist_ok=True)
+    made = [plot_series(run_dir, out / "series.png"), plot_snapshots(run_dir, out / "snapshots.png")]
+    return [p for p in made if p is not None]

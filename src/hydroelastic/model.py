@@ -1,0 +1,240 @@
+"""One time step of the coupled scheme, phase by phase, as METHOD.md section 2 lists them.
+
+``Model.step(dt)`` reads like the method: advect (C-CUP part 1, CIP), update
+the phases (M1; the particle correction M2 joins here), the non-advection phase
+(viscosity, LES, gravity), the pressure equation M5 and the projection, then
+Yabe's update of the carried CIP gradients. The solid, the free-surface
+particles and the coupling add their phases in later issues.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .fluid import cip
+from .fluid.phases import PhaseProperties, compressibility, mixture_properties
+from .fluid.poisson import make_solver
+from .fluid.pressure import ProjectionInfo, project
+from .fluid.viscosity import add_smagorinsky_viscosity, add_viscous_acceleration
+from .grid.boundary import BoundaryConditions, fill_scalar_halos, fill_velocity_halos
+from .grid.staggered import CENTRE, FACES, StaggeredGrid
+from .operators.staggered_ops import velocity_faces_to_location
+
+#: Stand-in properties of the solid phase until the SPH solid fills phi_solid.
+_NO_SOLID = PhaseProperties(density=1000.0, viscosity=0.0)
+
+
+@dataclass
+class Numerics:
+    """Numerical settings of the fluid step (dimensionless unless stated)."""
+
+    les: bool = True
+    smagorinsky: float = 0.15
+    compressible_gas: bool = True
+    poisson: str = "mgpcg"
+    poisson_rtol: float = 1e-8
+    poisson_maxiter: int = 200
+
+
+@dataclass
+class StepReport:
+    """Diagnostics of the last step: the pressure solve and the time step used (s)."""
+
+    dt: float = 0.0
+    projection: ProjectionInfo | None = None
+
+
+class Model:
+    """The state of the multiphase fluid on a staggered grid and the C-CUP step that advances it."""
+
+    def __init__(self, grid: StaggeredGrid, bcs: BoundaryConditions, gas: PhaseProperties,
+                 liquid: PhaseProperties, gravity=(0.0, 0.0, 0.0), numerics: Numerics | None = None,
+                 solid: PhaseProperties = _NO_SOLID):
+        bcs.validate(grid.dimension)
+        self.grid, self.bcs = grid, bcs
+        self.gas, self.liquid, self.solid = gas, liquid, solid
+        self.gravity = tuple(float(x) for x in gravity) + (0.0,) * (3 - len(gravity))
+        self.numerics = numerics or Numerics()
+        self.solver = make_solver(self.numerics.poisson)
+        self.time = 0.0
+        self.step_count = 0
+        self.velocity = [grid.zeros(f) for f in FACES]
+        self.velocity_gradient = [np.zeros((3,) + grid.shape(f)) for f in FACES]
+        self.phi_liquid = grid.zeros()
+        self.phi_liquid_gradient = np.zeros((3,) + grid.shape())
+        self.phi_solid = grid.zeros()
+        self.phi_gas = grid.zeros()
+        self.pressure = grid.zeros()
+        self.density = grid.zeros()
+        self.viscosity = grid.zeros()
+        self.report = StepReport()
+        self._advecting = [[grid.zeros(f) for _ in range(3)] for f in FACES + (CENTRE,)]
+
+    # --- set-up ------------------------------------------------------------------------------
+    def initialise(self) -> None:
+        """Make the state consistent after the fields were set: properties, halos, CIP gradients."""
+        self.update_phases()
+        self.fill_halos()
+        g = self.grid
+        for c in range(g.dimension):
+            lo, hi = g.bounds(FACES[c])
+            self.velocity_gradient[c][:] = cip.central_gradient(self.velocity[c], g.dx, lo, hi, g.sz)
+        lo, hi = g.bounds()
+        self.phi_liquid_gradient[:] = cip.central_gradient(self.phi_liquid, g.dx, lo, hi, g.sz)
+        self.fill_halos()
+        self.initial_pressure()
+
+    def initial_pressure(self) -> None:
+        """Start from the pressure (Pa) that balances gravity, so a compressible gas starts at rest too.
+
+        Projects the velocity change that one unit of time of gravity would cause from rest,
+        with the gas taken as incompressible; the velocity itself is left untouched.
+        """
+        g = self.grid
+        if not any(self.gravity):
+            return
+        trial = [g.zeros(f) for f in FACES]
+        for c in range(g.dimension):
+            lo, hi = self._update_range(c)
+            trial[c][tuple(slice(lo[d], hi[d]) for d in range(3))] = self.gravity[c]
+        project(g, self.bcs, trial, self.density, self.pressure, 1.0, self.solver, kappa=None,
+                rtol=min(self.numerics.poisson_rtol, 1e-10), maxiter=self.numerics.poisson_maxiter,
+                gauge_weight=self.phi_gas)
+        fill_scalar_halos(g, self.bcs, self.pressure)
+
+    def fill_halos(self) -> None:
+        """Write every halo (and the prescribed boundary-face velocities) from the boundary conditions."""
+        fill_velocity_halos(self.grid, self.bcs, self.velocity, self.time, self.velocity_gradient)
+        fill_scalar_halos(self.grid, self.bcs, self.phi_liquid, self.phi_liquid_gradient)
+        fill_scalar_halos(self.grid, self.bcs, self.density)
+        fill_scalar_halos(self.grid, self.bcs, self.viscosity)
+
+    # --- the phases of one step ----------------------------------------------------------------
+    def step(self, dt: float) -> StepReport:
+        """Advance the fluid by ``dt`` seconds (METHOD.md section 2, fluid steps 1-5)."""
+        if dt == 0.0:
+            return self.report
+        self.fill_halos()
+        advected = self.advect(dt)                 # 1: CIP on u and phi_liquid (M3)
+        self.update_phases()                       # 2: M1 (particle correction M2 in a later issue)
+        self.non_advection(dt)                     # 3: viscosity, LES, gravity -> u*
+        info = self.project(dt)                    # 5: M5 and u = u* - dt grad p / rho
+        self.update_cip_gradients(advected)        # Yabe: grad += grad(u^{n+1} - u_advected)
+        self.time += dt
+        self.step_count += 1
+        self.report = StepReport(dt=dt, projection=info)
+        return self.report
+
+    def advect(self, dt: float) -> list[np.ndarray]:
+        """C-CUP advection phase: CIP for each velocity component and the liquid fraction; returns u after it."""
+        g = self.grid
+        u, v, w = self.velocity
+        # every component is advected by the velocity at the start of the step
+        # the split CIP sweeps also advance halo rows of the axes still to sweep, so the
+        # advecting velocity is needed wherever its stencil fits: all but the outermost layer
+        for loc_index, loc in enumerate(FACES[:g.dimension] + (CENTRE,)):
+            slot = loc_index if loc != CENTRE else 3
+            shape = g.shape(loc)
+            lo = (1, 1, g.sz)
+            hi = (shape[0] - 1, shape[1] - 1, shape[2] - g.sz)
+            velocity_faces_to_location(u, v, w, loc, lo, hi, g.sz, self._advecting[slot])
+        for c in range(g.dimension):
+            lo, hi = self._update_range(c)
+            a = self._advecting[c]
+            cip.cip_advect(self.velocity[c], self.velocity_gradient[c], a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz)
+        lo, hi = g.bounds()
+        a = self._advecting[3]
+        cip.cip_advect(self.phi_liquid, self.phi_liquid_gradient, a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
+                       clip_range=(0.0, 1.0))
+        fill_scalar_halos(g, self.bcs, self.phi_liquid, self.phi_liquid_gradient)
+        fill_velocity_halos(g, self.bcs, self.velocity, self.time + dt, set_normal=False)
+        return [vc.copy() for vc in self.velocity[:g.dimension]]
+
+    def update_phases(self) -> None:
+        """Rebuild phi_gas, density and viscosity from the density functions (M1) in every cell."""
+        mixture_properties(self.phi_liquid, self.phi_solid, self.gas, self.liquid, self.solid,
+                           self.phi_gas, self.density, self.viscosity)
+        fill_scalar_halos(self.grid, self.bcs, self.density)
+        fill_scalar_halos(self.grid, self.bcs, self.viscosity)
+
+    def non_advection(self, dt: float) -> None:
+        """C-CUP non-advection phase: explicit viscous stress (with LES eddy viscosity) and gravity."""
+        g = self.grid
+        mu = self.viscosity
+        if self.numerics.les and self.numerics.smagorinsky > 0:
+            mu = self.viscosity.copy()
+            lo, hi = g.bounds()
+            add_smagorinsky_viscosity(self.velocity, self.density, mu, self.numerics.smagorinsky, g.dx, lo, hi, g.sz)
+            fill_scalar_halos(g, self.bcs, mu)
+        self.effective_viscosity = mu
+        old = [vc.copy() for vc in self.velocity[:g.dimension]]
+        old.append(self.velocity[2])
+        for c in range(g.dimension):
+            lo, hi = self._update_range(c)
+            target = self.velocity[c]
+            add_viscous_acceleration(old, mu, self.density, c, g.dx, dt, lo, hi, g.sz, target)
+            if self.gravity[c] != 0.0:
+                sl = tuple(slice(lo[d], hi[d]) for d in range(3))
+                target[sl] += dt * self.gravity[c]
+        fill_velocity_halos(g, self.bcs, self.velocity, self.time + dt, set_normal=True)
+
+    def project(self, dt: float) -> ProjectionInfo:
+        """Pressure equation M5 (compressible gas term when a sound speed is set) and the projection."""
+        kappa = None
+        if self.numerics.compressible_gas and self.gas.sound_speed is not None:
+            kappa = compressibility(self.phi_gas, self.gas, dt)
+        info = project(self.grid, self.bcs, self.velocity, self.density, self.pressure, dt, self.solver,
+                       kappa=kappa, rtol=self.numerics.poisson_rtol, maxiter=self.numerics.poisson_maxiter,
+                       gauge_weight=self.phi_gas)
+        fill_velocity_halos(self.grid, self.bcs, self.velocity, self.time + dt, set_normal=False)
+        return info
+
+    def update_cip_gradients(self, advected: list[np.ndarray]) -> None:
+        """Add the gradient of the non-advection change of each velocity component to its CIP gradient."""
+        g = self.grid
+        for c in range(g.dimension):
+            lo, hi = self._update_range(c)
+            cip.cip_gradient_source(self.velocity[c], advected[c], self.velocity_gradient[c], g.dx, lo, hi, g.sz)
+
+    # --- helpers -------------------------------------------------------------------------------
+    def _update_range(self, c: int):
+        """Storage range [lo, hi) of the faces of component ``c`` that the momentum equation updates."""
+        lo, hi = self.grid.bounds(FACES[c])
+        lo, hi = list(lo), list(hi)
+        lo[c], hi[c] = self.bcs.normal_face_range(self.grid, c)
+        return tuple(lo), tuple(hi)
+
+    def centre_velocity(self) -> np.ndarray:
+        """Velocity (m/s) at the interior cell centres, shape (3, nx, ny, nz)."""
+        from .operators.staggered_ops import velocity_faces_to_centres
+        c = velocity_faces_to_centres(*self.velocity, self.grid.sz)
+        sl = self.grid.interior()
+        return c[(slice(None),) + sl]
+
+    def max_speed(self) -> float:
+        """Largest face-velocity component magnitude (m/s) in the interior."""
+        g = self.grid
+        return max(float(np.max(np.abs(self.velocity[c][g.interior(FACES[c])]))) for c in range(g.dimension))
+
+    def stable_dt(self, cfl: float, max_dt: float) -> float:
+        """Largest stable time step (s): advective CFL, explicit viscous limit, gravity-wave limit, max_dt."""
+        g = self.grid
+        dt = max_dt
+        umax = self.max_speed()
+        if umax > 0:
+            dt = min(dt, cfl * g.dx / umax)
+        mu = getattr(self, "effective_viscosity", self.viscosity)
+        sl = g.interior()
+        nu = float(np.max(mu[sl] / self.density[sl]))
+        if nu > 0:
+            # explicit diffusion is stable for dt <= dx^2 / (2 d nu); keep a margin
+            dt = min(dt, 0.8 * g.dx * g.dx / (2 * g.dimension * nu))
+        gmag = float(np.linalg.norm(self.gravity))
+        if gmag > 0:
+            dt = min(dt, cfl * np.sqrt(g.dx / gmag))
+        return dt
+
+    def liquid_volume(self) -> float:
+        """Volume of liquid (m^3 in 3D; m^2 per unit depth in 2D) = sum phi_liquid dx^d."""
+        return float(np.sum(self.phi_liquid[self.grid.interior()])) * self.grid.cell_volume

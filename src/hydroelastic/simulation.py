@@ -1,0 +1,161 @@
+"""Simulation: the clock, time-step control, probes, writers and progress around ``Model.step``."""
+from __future__ import annotations
+
+import json
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .grid.staggered import StaggeredGrid
+from .io.atomic import atomic_write_text
+from .io.probes import Probe
+from .io.progress import Progress
+from .io.series import SeriesWriter
+from .io.vtk import PvdCollection, write_vti
+
+
+class DivergedError(RuntimeError):
+    """The run produced a non-finite value or needed a time step below the floor."""
+
+
+def field_snapshot(model) -> dict[str, np.ndarray]:
+    """Interior cell fields for output: velocity at centres (m/s), pressure (Pa), phases, density (kg/m^3)."""
+    sl = model.grid.interior()
+    uc = model.centre_velocity()
+    return {
+        "velocity": np.moveaxis(uc, 0, -1),
+        "pressure": model.pressure[sl],
+        "phi_gas": model.phi_gas[sl],
+        "phi_liquid": model.phi_liquid[sl],
+        "phi_solid": model.phi_solid[sl],
+        "density": model.density[sl],
+    }
+
+
+@dataclass
+class Simulation:
+    """Runs a Model to ``end`` (s) with CFL-controlled steps, writing the run directory as it goes."""
+
+    model: object
+    end: float
+    cfl: float = 0.25
+    max_dt: float = 1e-3
+    min_dt: float = 1e-10
+    adaptive: bool = True
+    probes: list[Probe] = field(default_factory=list)
+    out_dir: Path | None = None
+    output_interval: float = 0.01
+    fields_interval: float | None = None
+    float32_fields: bool = False
+    progress: bool = True
+    log_lines: list[str] = field(default_factory=list)
+
+    def log(self, line: str) -> None:
+        """Append a line to log.txt (and keep it in memory)."""
+        self.log_lines.append(line)
+        if self.out_dir is not None:
+            with open(self.out_dir / "log.txt", "a", encoding="utf-8") as f:
+                f.write(line.rstrip("\n") + "\n")
+
+    def _write_fields(self, pvd: PvdCollection, index: int) -> None:
+        g: StaggeredGrid = self.model.grid
+        name = f"fields/fluid_{index:05d}.vti"
+        write_vti(self.out_dir / name, g.origin, g.dx, g.cells, field_snapshot(self.model), float32=self.float32_fields)
+        pvd.add(self.model.time, name.split("/", 1)[1])
+
+    def _check(self, model) -> None:
+        for name, arr in (("pressure", model.pressure), ("u", model.velocity[0]), ("v", model.velocity[1])):
+            if not np.all(np.isfinite(arr)):
+                idx = np.argwhere(~np.isfinite(arr))[0]
+                raise DivergedError(f"step {model.step_count}, t = {model.time:.6g} s: {name} is not finite at "
+                                    f"storage index {tuple(int(i) for i in idx)}; lower time.cfl or time.max_dt")
+
+    def run(self) -> dict:
+        """Advance to the end time; returns a summary (steps, wall seconds, final time, solver stats)."""
+        model = self.model
+        series = pvd = None
+        if self.out_dir is not None:
+            self.out_dir.mkdir(parents=True, exist_ok=True)
+            series = SeriesWriter(self.out_dir / "series.csv", [p.name for p in self.probes], append=False)
+            if self.fields_interval:
+                (self.out_dir / "fields").mkdir(exist_ok=True)
+                pvd = PvdCollection(self.out_dir / "fields" / "fluid.pvd")
+        g = model.grid
+        self.log(f"grid {g.cells[:g.dimension]} cells, dx = {g.dx:.6g} m, {g.dimension}D; end time {self.end} s")
+        wall0 = _time.perf_counter()
+        next_out, next_field, field_index = 0.0, 0.0, 0
+        iterations = []
+        eps = 1e-12 * max(self.end, 1.0)
+
+        def output():
+            nonlocal next_out, next_field, field_index
+            if series is not None and model.time >= next_out - eps:
+                series.write([model.time] + [p.measure(model) for p in self.probes])
+                while next_out <= model.time + eps:
+                    next_out += self.output_interval
+            if pvd is not None and model.time >= next_field - eps:
+                self._write_fields(pvd, field_index)
+                field_index += 1
+                while next_field <= model.time + eps:
+                    next_field += self.fields_interval
+
+        output()
+        with Progress(self.end, enabled=self.progress, log=self.log if self.out_dir else None) as bar:
+            while model.time < self.end - eps:
+                dt = model.stable_dt(self.cfl, self.max_dt) if self.adaptive else self.max_dt
+                if dt < self.min_dt:
+                    raise DivergedError(f"step {model.step_count}, t = {model.time:.6g} s: time step {dt:.3g} s "
+                                        f"below the floor time.min_dt = {self.min_dt:.3g} s")
+                dt = min(dt, self.end - model.time)
+                report = model.step(dt)
+                if report.projection is not None:
+                    iterations.append(report.projection.iterations)
+                self._check(model)
+                output()
+                bar.update(model.time, dt, model.step_count)
+        if series is not None:
+            series.close()
+        wall = _time.perf_counter() - wall0
+        summary = {"steps": model.step_count, "time": model.time, "wall_seconds": wall,
+                   "steps_per_second": model.step_count / wall if wall > 0 else float("nan"),
+                   "cells": g.ncells,
+                   "cell_updates_per_second": g.ncells * model.step_count / wall if wall > 0 else float("nan"),
+                   "pressure_iterations_mean": float(np.mean(iterations)) if iterations else 0.0,
+                   "pressure_iterations_max": int(max(iterations)) if iterations else 0}
+        self.log(f"done: {summary['steps']} steps in {wall:.1f} s "
+                 f"({summary['cell_updates_per_second']:.3g} cell-updates/s), "
+                 f"pressure iterations mean {summary['pressure_iterations_mean']:.1f} max {summary['pressure_iterations_max']}")
+        if self.out_dir is not None:
+            atomic_write_text(self.out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+        return summary
+
+
+def run_case(case, out_dir: Path, progress: bool = True) -> dict:
+    """Build and run a validated case, writing case.toml, series.csv, fields/, figures/ and log.txt in out_dir."""
+    from .cases.builder import build_model, build_probes
+    from .io.case_loader import dump_case
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out_dir / "case.toml", dump_case(case))
+    if case.numerics.threads is not None:
+        from .backend import set_threads
+        set_threads(case.numerics.threads)
+    model = build_model(case)
+    t = case.time
+    fields_interval = case.output.fields_interval
+    if fields_interval is None:
+        fields_interval = 10 * case.output.interval
+    sim = Simulation(model, end=t.end, cfl=t.cfl, max_dt=t.max_dt, min_dt=t.min_dt, adaptive=t.adaptive,
+                     probes=build_probes(case), out_dir=out_dir, output_interval=case.output.interval,
+                     fields_interval=fields_interval or None, float32_fields=case.output.float32_fields,
+                     progress=progress)
+    sim.log(f"case {case.name}: {case.description.splitlines()[0] if case.description else ''}")
+    summary = sim.run()
+    if case.output.figures:
+        from .io.figures import make_run_figures
+        summary["figures"] = [str(p) for p in make_run_figures(out_dir)]
+    summary["out_dir"] = str(out_dir)
+    return summary
