@@ -139,14 +139,17 @@ class Model:
             lo = (1, 1, g.sz)
             hi = (shape[0] - 1, shape[1] - 1, shape[2] - g.sz)
             velocity_faces_to_location(u, v, w, loc, lo, hi, g.sz, self._advecting[slot])
+        # alternate the sweep order (x, y, z then z, y, x) so the splitting error cancels over two steps
+        reverse = bool(self.step_count % 2)
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             a = self._advecting[c]
-            cip.cip_advect(self.velocity[c], self.velocity_gradient[c], a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz)
+            cip.cip_advect(self.velocity[c], self.velocity_gradient[c], a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
+                           reverse=reverse)
         lo, hi = g.bounds()
         a = self._advecting[3]
         cip.cip_advect(self.phi_liquid, self.phi_liquid_gradient, a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
-                       clip_range=(0.0, 1.0))
+                       clip_range=(0.0, 1.0), reverse=reverse)
         fill_scalar_halos(g, self.bcs, self.phi_liquid, self.phi_liquid_gradient)
         fill_velocity_halos(g, self.bcs, self.velocity, self.time + dt, set_normal=False)
         return [vc.copy() for vc in self.velocity[:g.dimension]]

@@ -99,9 +99,9 @@ def project(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt, solve
                         kappa=kappa, x0=np.ascontiguousarray(p_old), rtol=rtol, maxiter=maxiter)
     singular = kappa is None and not any("dirichlet" in sides for sides in bc_kinds)
     if singular and gauge_weight is not None:
-        w = gauge_weight[interior]
-        if float(np.sum(w)) > 0.0:
-            info.p -= float(np.sum(w * info.p) / np.sum(w))
+        weight = gauge_weight[interior]  # not `w`: that name holds the z face velocity
+        if float(np.sum(weight)) > 0.0:
+            info.p -= float(np.sum(weight * info.p) / np.sum(weight))
     q = _ghosted(grid, bc_kinds, info.p, p_ref)
     p[interior] = info.p + p_ref
     # u = u* - dt beta grad p on the faces the momentum equation owns (walls and inflow keep theirs)

@@ -116,6 +116,9 @@ def _fill_axis(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, modes, v
     nd = a.ndim
     if on_axis:
         first, last = g, g + n  # boundary face indices
+        if modes[1] == "periodic":
+            # faces g and g + n are one face: the far copy is a halo value, refreshed with the rest
+            a[_ax(nd, axis, last)] = a[_ax(nd, axis, first)]
         for side in range(2):
             mode, val = modes[side], values[side]
             for m in range(1, g + 1):

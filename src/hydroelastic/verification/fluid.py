@@ -159,7 +159,7 @@ def plot_taylor_green(result: VerificationResult, path: str) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     n = np.asarray(d["n"], dtype=float)
     axes[0].loglog(n, d["spatial_error"], "o-", label=f"dt -> 0 (Richardson), slope {d['spatial_order']:.2f}")
-    axes[0].loglog(n, d["cfl_error"], "s-", label=f"fixed CFL {d['cfl']}, slope {d['cfl_order']:.2f}")
+    axes[0].loglog(n, d["cfl_error"], "s-", label=f"dt = min(CFL {d['cfl']}, 0.2 dx^2/nu), slope {d['cfl_order']:.2f}")
     axes[0].loglog(n, d["spatial_error"][0] * (n / n[0]) ** -2.0, "k--", label="second order")
     axes[0].set_xlabel("cells per 2 pi"); axes[0].set_ylabel("max velocity error (m/s)")
     axes[0].set_title("Taylor-Green: convergence with the grid")
@@ -175,39 +175,50 @@ def plot_taylor_green(result: VerificationResult, path: str) -> None:
 @register("taylor-green", "2D Taylor-Green vortex decay: spatial order 2 +- 0.25, temporal order reported",
           plot=plot_taylor_green)
 def taylor_green(quick: bool) -> VerificationResult:
-    """Spatial order with the time error removed by Richardson extrapolation in dt; temporal order."""
+    """Spatial order with the time error removed by Richardson extrapolation in dt; temporal order.
+
+    nu = 0.5 m^2/s (Re = U L / nu = 2, decay exp(-2 nu t) = 0.61 at t = 0.5 s): at smaller nu the
+    second-order viscous error and the third-order CIP error (measured alone at nu = 0: order 2.8)
+    have opposite signs and cancel on coarse grids, so the fitted slope on 16-64 cells is not yet
+    asymptotic (nu = 0.1: slopes 1.1 then 1.6 from 32 to 64 to 128 cells).  dt is kept below
+    0.2 dx^2 / nu (explicit viscosity is stable below dx^2 / (4 nu)) and at most 4 ms.
+    """
     result = VerificationResult("taylor-green")
-    nu = 0.1
+    nu = 0.5
     t_end = 0.5
     cfl = 0.2
-    ns = [16, 32, 64] if quick else [16, 32, 64, 128]
+    ns = [16, 32, 64] if quick else [32, 64, 128]
     spatial, at_cfl = [], []
     for n in ns:
-        dt = cfl * 2 * np.pi / n
+        dx = 2 * np.pi / n
+        dt = min(4e-3, 0.2 * dx * dx / nu)
         coarse, exact = taylor_green_run(n, nu, t_end, dt)
         fine, _ = taylor_green_run(n, nu, t_end, dt / 2)
-        # the projection step is first order in time: 2 u(dt/2) - u(dt) cancels that error
+        # the fractional step is first order in time: 2 u(dt/2) - u(dt) cancels that error
         extrapolated = [2 * f - c for f, c in zip(fine, coarse)]
         spatial.append(_max_error(extrapolated, exact))
-        at_cfl.append(_max_error(coarse, exact))
+        dt_cfl = min(cfl * dx, 0.2 * dx * dx / nu)
+        at_cfl.append(_max_error(taylor_green_run(n, nu, t_end, dt_cfl)[0], exact))
     order = fitted_order(ns, spatial)
     cfl_order = fitted_order(ns, at_cfl)
     result.metrics["spatial_order"] = Metric(order, 2.0, 0.25, kind="abs")
     n_time = 32 if quick else 64
-    dts = [0.04, 0.02, 0.01, 0.005]
+    # the largest step at half the explicit viscous limit dx^2 / (4 nu), then halved three times
+    dt0 = 0.5 * (2 * np.pi / n_time) ** 2 / (4 * nu)
+    dts = [dt0 / 2 ** i for i in range(4)]
     runs = [taylor_green_run(n_time, nu, t_end, dt)[0] for dt in dts]
     change = [_max_error(runs[i], runs[i + 1]) for i in range(len(dts) - 1)]
     torder = float(np.polyfit(np.log(dts[:-1]), np.log(change), 1)[0])
     # stated, not gated tightly: the fractional step (explicit advection and viscosity, then
     # projection) is first order in time
     result.metrics["temporal_order"] = Metric(torder, 1.0, 0.25, kind="abs")
-    result.metrics["fixed_cfl_order"] = Metric(cfl_order, 1.0, 0.5, kind="min",
-                                               note="grid and dt refined together at CFL 0.2")
+    result.metrics["time_step_limited_order"] = Metric(cfl_order, 1.0, 0.5, kind="min",
+                                                       note="dt = min(CFL 0.2, 0.2 dx^2/nu): refined with the grid")
     result.data.update({"n": ns, "spatial_error": spatial, "spatial_order": order, "cfl_error": at_cfl,
                         "cfl_order": cfl_order, "cfl": cfl, "dt": dts, "temporal_change": change,
                         "temporal_order": torder, "n_time": n_time})
-    result.notes.append(f"spatial errors {['%.3g' % e for e in spatial]}; temporal order {torder:.2f} "
-                        f"(first-order fractional step), fixed-CFL order {cfl_order:.2f}")
+    result.notes.append(f"spatial errors {['%.3g' % e for e in spatial]} m/s; temporal order {torder:.2f} "
+                        f"(first-order fractional step), order with dt refined with the grid {cfl_order:.2f}")
     return result
 
 

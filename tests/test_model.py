@@ -1,0 +1,319 @@
+"""The fluid model: projection (M5), one C-CUP step on the built-in cases, hydrostatics, M1, stable_dt, mass.
+
+Divergence is measured relative to U / dx, with U the largest face velocity before
+the projection: an un-projected random field has max |div u| ~ U / dx, so the ratio is
+the fraction of the divergence the projection leaves behind.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from hydroelastic.cases.builder import build_model
+from hydroelastic.fluid.phases import PhaseProperties, compressibility, mixture_properties
+from hydroelastic.fluid.poisson import make_solver
+from hydroelastic.fluid.pressure import project
+from hydroelastic.grid.boundary import (BoundaryConditions, Outflow, Periodic, Wall, fill_scalar_halos,
+                                        fill_velocity_halos)
+from hydroelastic.grid.staggered import FACES, StaggeredGrid
+from hydroelastic.io.case_loader import builtin_cases, load_case
+from hydroelastic.model import Model, Numerics
+from hydroelastic.operators.staggered_ops import divergence_faces_to_centres
+
+# M5 postcondition: max |div u| / (U / dx) after the projection. 1e-8 is the criterion asked for.
+DIV_TOL = 1e-8
+# The solver's rtol bounds the *2-norm* of the residual relative to ||b||_2, not its max norm.
+# Measured with the default rtol = 1e-8: max |div u| / (U/dx) up to 2.3e-7 on random fields
+# (mgpcg, 2D and 3D, 1000:1); rtol = 3e-10 gave a worst case of 7e-9 and 1e-10 gave 3.3e-9.
+# Since div u_new = -dt r (r the residual of A p = b) and ||b||_2 <= sqrt(N) 2d U/(dx dt),
+# rtol <= 1e-8 / (2 d sqrt(N)) *guarantees* the criterion; the tests use that rtol, so a failure
+# means the projection is inconsistent with the operator the solver inverts, or the solver's
+# reported residual is wrong -- not bad luck with the draw.
+
+
+def rtol_for_div(dim: int, ncells: int) -> float:
+    """The solver rtol that guarantees max |div u| <= DIV_TOL U / dx on ``ncells`` cells."""
+    return DIV_TOL / (2 * dim * math.sqrt(ncells))
+
+
+BUILTIN = sorted(builtin_cases())
+# Coarse grids that divide each case's domain (whole cell counts): 60x30, 10x20, 16x16 cells.
+COARSE_DX = {"dam-break": 0.005715, "hydrostatic": 0.05, "lid-driven-cavity": 0.0625}
+
+
+def _max_div(grid: StaggeredGrid, vel) -> np.ndarray:
+    lo, hi = grid.bounds()
+    return divergence_faces_to_centres(*vel, grid.dx, lo, hi, grid.sz)[grid.interior()]
+
+
+def _max_face_speed(grid: StaggeredGrid, vel) -> float:
+    return max(float(np.max(np.abs(vel[c][grid.interior(FACES[c])]))) for c in range(grid.dimension))
+
+
+def _bcs(dim: int, kind: str) -> BoundaryConditions:
+    if kind == "walls":
+        return BoundaryConditions.closed(slip=True)
+    P, W = Periodic(), Wall(slip=True)
+    return BoundaryConditions(((P, P), (P, P), (P, P) if dim == 3 else (W, W)))
+
+
+def _random_problem(dim: int, kind: str, seed: int, cells, log_ratio: float, sharp: bool):
+    """Random face velocity (boundary faces consistent with the BCs) and a random density field."""
+    rng = np.random.default_rng(seed)
+    grid = StaggeredGrid(tuple(cells[:dim]), 0.05, dimension=dim)
+    bcs = _bcs(dim, kind)
+    vel = [grid.zeros(f) for f in FACES]
+    for c in range(dim):
+        view = vel[c][grid.interior(FACES[c])]
+        view[:] = rng.uniform(-1.0, 1.0, view.shape) * rng.uniform(0.1, 10.0)
+    fill_velocity_halos(grid, bcs, vel, 0.0)  # walls: zero normal face velocity; periodic: face n = face 0
+    rho = grid.zeros()
+    ratio = math.exp(log_ratio)
+    if sharp:  # two phases, cells of either density (a ragged water/air mixture)
+        rho[grid.interior()] = np.where(rng.random(grid.cells) < 0.5, 1.0, ratio)
+    else:  # densities spread log-uniformly over the whole range
+        rho[grid.interior()] = ratio ** rng.random(grid.cells)
+    rho[grid.interior()] *= 1.2
+    fill_scalar_halos(grid, bcs, rho)
+    return grid, bcs, vel, rho
+
+
+CELLS = st.tuples(st.integers(3, 14), st.integers(3, 14), st.integers(3, 10))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("kind", ["walls", "periodic"])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2 ** 32 - 1), cells=CELLS, log_ratio=st.floats(0.0, math.log(1000.0)),
+       sharp=st.booleans(), dt=st.sampled_from([1e-4, 1e-2, 1.0]))
+def test_projection_makes_velocity_divergence_free(dim, kind, seed, cells, log_ratio, sharp, dt):
+    """M5: after project, max |div u| <= 1e-8 U / dx, density ratios up to 1000:1, walls and periodic."""
+    grid, bcs, vel, rho = _random_problem(dim, kind, seed, cells, log_ratio, sharp)
+    U = _max_face_speed(grid, vel)
+    p = grid.zeros()
+    info = project(grid, bcs, vel, rho, p, dt, make_solver("mgpcg"), rtol=rtol_for_div(dim, grid.ncells),
+                   maxiter=500, gauge_weight=None)
+    assert info.converged
+    assert np.max(np.abs(_max_div(grid, vel))) <= DIV_TOL * U / grid.dx
+    # walls keep zero normal velocity; a periodic axis keeps face n equal to face 0
+    for a in range(dim):
+        h, n = grid.halo[a], grid.cells[a]
+        lo = np.take(vel[a], h, axis=a)
+        hi = np.take(vel[a], h + n, axis=a)
+        if kind == "walls":
+            assert not lo.any() and not hi.any()
+        else:
+            np.testing.assert_array_equal(lo, hi)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_projection_info_reports_the_divergence_left(dim):
+    """ProjectionInfo.max_divergence (the max_divergence probe) is max |div u| of the projected field."""
+    grid, bcs, vel, rho = _random_problem(dim, "walls", 2, (8, 7, 6), math.log(1000.0), True)
+    info = project(grid, bcs, vel, rho, grid.zeros(), 1e-3, make_solver("mgpcg"),
+                   rtol=rtol_for_div(dim, grid.ncells), gauge_weight=rho)  # the model passes phi_gas as gauge weight in closed domains
+    actual = float(np.max(np.abs(_max_div(grid, vel))))
+    # same kernel on the same arrays: only the final max may differ, by rounding of order-1e-16 relative
+    assert info.max_divergence == pytest.approx(actual, rel=1e-12, abs=1e-300)
+
+
+# ---------------------------------------------------------------------------------------- built-in cases
+def _recording_projection(model: Model) -> dict:
+    """Wrap model.project to record U (max face speed of u*), p^n and the compressibility term kappa."""
+    rec: dict = {}
+    inner = model.project
+
+    def wrapped(dt):
+        g = model.grid
+        rec["U"] = model.max_speed()
+        rec["p_old"] = model.pressure[g.interior()].copy()
+        gas = model.gas
+        rec["kappa"] = (compressibility(model.phi_gas, gas, dt)[g.interior()]
+                        if model.numerics.compressible_gas and gas.sound_speed is not None else None)
+        return inner(dt)
+
+    model.project = wrapped
+    return rec
+
+
+# every case as shipped, and the dam break also with its air made incompressible (pure div u = 0)
+STEP_CASES = [(name, True) for name in BUILTIN] + [("dam-break", False)]
+
+
+@pytest.mark.parametrize("name,compressible", STEP_CASES,
+                         ids=[f"{n}-{'as-shipped' if c else 'incompressible-gas'}" for n, c in STEP_CASES])
+def test_builtin_cases_step_keeps_m5(name, compressible):
+    """After each of 3 steps: M5 holds discretely, div u + dt kappa (p - p^n) = 0, to 1e-8 U/dx.
+
+    With an incompressible gas (kappa = 0) that is max |div u| <= 1e-8 U / dx. With the dam break's
+    compressible air (C-CUP term) div u is *not* zero in the gas (measured ~3e-4 U/dx): the
+    identity above is what the projection must satisfy there.
+    """
+    overrides = [f"grid.dx={COARSE_DX[name]}"]
+    if not compressible:
+        overrides.append("numerics.compressible_gas=false")
+    n = load_case(name, overrides).cells
+    overrides.append(f"numerics.poisson_rtol={rtol_for_div(2, n[0] * n[1] * n[2])!r}")
+    case = load_case(name, overrides)
+    model = build_model(case)
+    if not compressible:
+        assert model.gas.sound_speed is not None  # the variant differs from the shipped case
+    rec = _recording_projection(model)
+    g = model.grid
+    for _ in range(3):
+        dt = model.stable_dt(case.time.cfl, case.time.max_dt)
+        report = model.step(dt)
+        assert report.projection.converged
+        div = _max_div(g, model.velocity)
+        if rec["kappa"] is not None:
+            div = div + dt * rec["kappa"] * (model.pressure[g.interior()] - rec["p_old"])
+        assert rec["U"] > 0.0
+        assert np.max(np.abs(div)) <= DIV_TOL * rec["U"] / g.dx
+
+
+# ---------------------------------------------------------------------------------------- hydrostatics
+RHO_W, RHO_A, GRAV = 1000.0, 1.2, 9.81
+# Spurious currents at rest: the brief's bound. Measured ~3e-12 m/s after 50 steps (2D and 3D).
+REST_SPEED = 1e-8
+# Bottom pressure against rho g h: the brief's 0.1 %; the discrete balance is exact for a face-aligned
+# interface (mean density on the interface face), so the measured error is ~1e-14.
+P_REL = 1e-3
+
+
+def _hydrostatic_3d() -> tuple[Model, float, float]:
+    """A 3D tank, water below z = 0.2 m under air up to 0.4 m, open top (outflow at p = 0)."""
+    grid = StaggeredGrid((4, 5, 8), 0.05, dimension=3)
+    W = Wall(slip=True)
+    bcs = BoundaryConditions(((W, W), (W, W), (W, Outflow(pressure=0.0))))
+    model = Model(grid, bcs, PhaseProperties(RHO_A, 1.8e-5), PhaseProperties(RHO_W, 1e-3),
+                  gravity=(0.0, 0.0, -GRAV), numerics=Numerics(poisson_rtol=1e-10))
+    z = grid.mesh()[2]
+    model.phi_liquid[grid.interior()] = (z < 0.2).astype(float)
+    model.initialise()
+    return model, 0.2, 0.4
+
+
+def _hydrostatic_2d() -> tuple[Model, float, float]:
+    """The built-in hydrostatic case (0.5 m water under 0.5 m air, open top), coarse."""
+    case = load_case("hydrostatic", [f"grid.dx={COARSE_DX['hydrostatic']}"])
+    return build_model(case), 0.5, 1.0
+
+
+@pytest.mark.parametrize("make", [_hydrostatic_2d, _hydrostatic_3d], ids=["2d", "3d"])
+def test_hydrostatic_tank_stays_at_rest(make):
+    model, h, H = make()
+    g = model.grid
+    up = g.dimension - 1  # gravity acts along the last axis
+    speeds = []
+    for _ in range(50):
+        model.step(model.stable_dt(0.25, 1e-3))
+        speeds.append(model.max_speed())
+    assert max(speeds) <= REST_SPEED
+    # pressure at the floor, extrapolated from the two lowest cell centres (linear in each phase)
+    centre = [g.halo[a] + g.cells[a] // 2 for a in range(3)]
+    centre[up] = g.halo[up]
+    lowest = model.pressure[tuple(centre)]
+    centre[up] += 1
+    second = model.pressure[tuple(centre)]
+    p_floor = lowest + 0.5 * (lowest - second)
+    expect = RHO_W * GRAV * h + RHO_A * GRAV * (H - h)  # water column plus the air column above it
+    assert p_floor == pytest.approx(expect, rel=P_REL)
+    # and every cell centre in the water matches rho g (h - y) + air column
+    y = g.coordinates()[up][g.interior()[up]]
+    col = [slice(c, c + 1) for c in centre]
+    col[up] = g.interior()[up]
+    p_col = model.pressure[tuple(col)].ravel()
+    water = y < h
+    np.testing.assert_allclose(p_col[water], RHO_W * GRAV * (h - y[water]) + RHO_A * GRAV * (H - h), rtol=P_REL)
+
+
+# ---------------------------------------------------------------------------------------- M1
+# M1 is a weighted sum of three terms of order 1e3: exact up to a few ulps of 1e3.
+M1_RTOL = 1e-13
+
+
+def test_mixture_density_and_viscosity_m1():
+    rng = np.random.default_rng(11)
+    shape = (7, 6, 5)
+    f_liquid = rng.random(shape)
+    f_solid = (1.0 - f_liquid) * rng.random(shape)  # phi_g + phi_l + phi_s = 1, each in [0, 1]
+    f_liquid[0, 0, 0], f_solid[0, 0, 0] = 1.0, 0.0   # pure liquid
+    f_liquid[1, 0, 0], f_solid[1, 0, 0] = 0.0, 1.0   # pure solid
+    f_liquid[2, 0, 0], f_solid[2, 0, 0] = 0.0, 0.0   # pure gas
+    gas, liquid, solid = (PhaseProperties(1.2, 1.8e-5), PhaseProperties(1000.0, 1e-3),
+                          PhaseProperties(1700.0, 0.5))
+    phi_gas, rho, mu = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    mixture_properties(f_liquid, f_solid, gas, liquid, solid, phi_gas, rho, mu)
+    np.testing.assert_allclose(phi_gas + f_liquid + f_solid, 1.0, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(rho, 1.2 * phi_gas + 1000.0 * f_liquid + 1700.0 * f_solid, rtol=M1_RTOL)
+    np.testing.assert_allclose(mu, 1.8e-5 * phi_gas + 1e-3 * f_liquid + 0.5 * f_solid, rtol=M1_RTOL)
+    assert rho[0, 0, 0] == 1000.0 and rho[1, 0, 0] == 1700.0 and rho[2, 0, 0] == 1.2
+
+
+def test_mixture_renormalises_when_fractions_exceed_one():
+    """METHOD step 2: if phi_l + phi_s > 1 they are scaled to sum to one and phi_g = 0."""
+    f_liquid, f_solid = np.full((1, 1, 1), 0.9), np.full((1, 1, 1), 0.6)
+    phi_gas, rho, mu = np.zeros((1, 1, 1)), np.zeros((1, 1, 1)), np.zeros((1, 1, 1))
+    mixture_properties(f_liquid, f_solid, PhaseProperties(1.0, 0.0), PhaseProperties(1000.0, 0.0),
+                       PhaseProperties(2000.0, 0.0), phi_gas, rho, mu)
+    assert phi_gas[0, 0, 0] == pytest.approx(0.0, abs=1e-15)
+    assert rho[0, 0, 0] == pytest.approx(1000.0 * 0.6 + 2000.0 * 0.4, rel=M1_RTOL)
+
+
+# ---------------------------------------------------------------------------------------- stable_dt
+# stable_dt is a min of closed-form expressions: the hand values agree to rounding.
+DT_RTOL = 1e-12
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_stable_dt_limits(dim):
+    dx, cfl = 0.1, 0.5
+    cells = (4, 5, 3)[:dim]
+    grid = StaggeredGrid(cells, dx, dimension=dim)
+
+    def model(mu=0.0, gravity=(0.0, 0.0, 0.0), umax=0.0):
+        m = Model(grid, BoundaryConditions.closed(), PhaseProperties(2.0, mu), PhaseProperties(2.0, mu),
+                  gravity=gravity)
+        m.initialise()
+        if umax:
+            m.velocity[1][grid.interior(FACES[1])][1, 2, 0] = -umax  # one face, interior
+        return m
+
+    # nothing limits: max_dt
+    assert model().stable_dt(cfl, 0.7) == 0.7
+    # advective CFL: cfl dx / max |u| = 0.5 * 0.1 / 2 = 0.025
+    assert model(umax=2.0).stable_dt(cfl, 1.0) == pytest.approx(0.025, rel=DT_RTOL)
+    # max_dt still caps it
+    assert model(umax=2.0).stable_dt(cfl, 0.01) == 0.01
+    # viscous: 0.8 dx^2 / (2 d nu), nu = mu / rho = 0.5 / 2 = 0.25 m^2/s
+    nu = 0.25
+    assert model(mu=0.5).stable_dt(cfl, 1.0) == pytest.approx(0.8 * dx * dx / (2 * dim * nu), rel=DT_RTOL)
+    # gravity waves: cfl sqrt(dx / |g|), |g| = 5 m/s^2
+    gvec = (3.0, -4.0, 0.0) if dim == 2 else (0.0, 3.0, -4.0)
+    assert model(gravity=gvec).stable_dt(cfl, 1.0) == pytest.approx(cfl * math.sqrt(dx / 5.0), rel=DT_RTOL)
+    # all together: the smallest wins (viscous 0.004 (2D) / 0.00267 (3D) < CFL 0.025 < gravity 0.0707)
+    both = model(mu=0.5, gravity=gvec, umax=2.0).stable_dt(cfl, 1.0)
+    assert both == pytest.approx(min(0.025, 0.8 * dx * dx / (2 * dim * nu), cfl * math.sqrt(dx / 5.0)),
+                                 rel=DT_RTOL)
+
+
+# ---------------------------------------------------------------------------------------- mass
+# Brief's bound on the liquid volume drift of CIP advection with clipping over 20 steps;
+# measured -5.9e-4 at dx = a/10 (60 x 30 cells).
+VOLUME_RTOL = 1e-2
+
+
+def test_dam_break_liquid_volume_is_conserved():
+    case = load_case("dam-break", [f"grid.dx={COARSE_DX['dam-break']}"])
+    model = build_model(case)
+    v0 = model.liquid_volume()
+    # the water column is a x 2a = 0.05715 * 0.1143 m^2 (face-aligned at this dx)
+    assert v0 == pytest.approx(0.05715 * 0.1143, rel=1e-9)
+    for _ in range(20):
+        model.step(model.stable_dt(case.time.cfl, case.time.max_dt))
+    assert model.max_speed() > 0.1  # the column did start to collapse
+    assert abs(model.liquid_volume() - v0) / v0 < VOLUME_RTOL
