@@ -317,3 +317,71 @@ def test_dam_break_liquid_volume_is_conserved():
         model.step(model.stable_dt(case.time.cfl, case.time.max_dt))
     assert model.max_speed() > 0.1  # the column did start to collapse
     assert abs(model.liquid_volume() - v0) / v0 < VOLUME_RTOL
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_periodic_box_is_translation_invariant(dim):
+    """Shifting the initial field by whole cells in a periodic box shifts the solution by the same cells.
+
+    Every cell of a periodic box is equivalent, so after 6 steps (both CIP sweep orders, viscosity and
+    projection) the shifted run must equal the rolled unshifted run to the solver tolerance: 1e-8 relative
+    residual on an O(1) field gives differences ~1e-9 m/s; a boundary treated unlike the interior gives
+    O(1e-3) (this caught the stale periodic duplicate face).
+    """
+    n = 16 if dim == 2 else 8
+    shift = (5, 3, 2)[:dim]
+
+    def run(cells_shift):
+        cells = (n, n, n if dim == 3 else 1)
+        grid = StaggeredGrid(cells, 2 * np.pi / n, dimension=dim)
+        per = (Periodic(), Periodic())
+        bcs = BoundaryConditions((per, per, per if dim == 3 else (Wall(), Wall())))
+        fluid = PhaseProperties(1.0, 0.05)
+        model = Model(grid, bcs, fluid, fluid, numerics=Numerics(les=True))
+        model.phi_liquid[grid.interior()] = 1.0
+        o = [s * grid.dx for s in cells_shift] + [0.0] * (3 - dim)
+        for c in range(dim):
+            x, y, z = grid.mesh(FACES[c])
+            x, y, z = x - o[0], y - o[1], z - o[2]
+            field = [np.sin(y) + 0.3 * np.cos(2 * z if dim == 3 else y),
+                     np.sin(x) * np.cos(y) + 0.2 * np.sin(z),
+                     np.cos(x) * np.sin(y)][c]
+            model.velocity[c][grid.interior(FACES[c])] = field
+        model.initialise()
+        for _ in range(6):
+            model.step(0.05)
+        return model, grid
+
+    base, grid = run((0, 0, 0)[:dim])
+    moved, _ = run(shift)
+    for c in range(dim):
+        a = base.velocity[c][grid.interior(FACES[c])][:n, :n, :n]
+        b = moved.velocity[c][grid.interior(FACES[c])][:n, :n, :n]
+        b = np.roll(b, tuple(-s for s in shift), axis=tuple(range(dim)))
+        assert np.max(np.abs(a - b)) < 1e-7
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_model_projection_meets_the_divergence_tolerance_on_random_fields(dim):
+    """Model.project holds max |div u| <= 1e-8 U/dx (the issue's criterion) with the default numerics.
+
+    Random velocities and 1000:1 random densities are the worst case for a 2-norm residual test:
+    plain rtol 1e-8 leaves up to ~2e-7 U/dx in single cells, so this checks the re-solve at a
+    tightened tolerance that Model.project does when the criterion is missed.
+    """
+    rng = np.random.default_rng(7)
+    cells = (40, 30, 1) if dim == 2 else (12, 10, 8)
+    grid = StaggeredGrid(cells, 0.01, dimension=dim)
+    wall = Wall(slip=False)
+    bcs = BoundaryConditions(((wall, wall), (wall, wall), (wall, wall)))
+    model = Model(grid, bcs, PhaseProperties(1.2, 1.8e-5), PhaseProperties(1000.0, 1e-3),
+                  numerics=Numerics(les=False))
+    model.phi_liquid[grid.interior()] = (rng.random(grid.cells) < 0.5).astype(float)
+    model.update_phases()
+    for c in range(dim):
+        model.velocity[c][...] = rng.standard_normal(model.velocity[c].shape)
+    model.fill_halos()
+    speed = model.max_speed()
+    info = model.project(1e-3)
+    assert info.converged
+    assert info.max_divergence <= 1e-8 * speed / grid.dx

@@ -35,6 +35,10 @@ class Numerics:
     poisson: str = "mgpcg"
     poisson_rtol: float = 1e-8
     poisson_maxiter: int = 200
+    #: where every phase is incompressible, max |div u| after the projection is held below this
+    #: fraction of U / dx (U the largest face speed of u*): the solve is repeated at a tighter
+    #: tolerance when the relative residual ``poisson_rtol`` alone did not get there
+    divergence_tolerance: float = 1e-8
 
 
 @dataclass
@@ -187,9 +191,24 @@ class Model:
         kappa = None
         if self.numerics.compressible_gas and self.gas.sound_speed is not None:
             kappa = compressibility(self.phi_gas, self.gas, dt)
-        info = project(self.grid, self.bcs, self.velocity, self.density, self.pressure, dt, self.solver,
-                       kappa=kappa, rtol=self.numerics.poisson_rtol, maxiter=self.numerics.poisson_maxiter,
-                       gauge_weight=self.phi_gas)
+        g = self.grid
+        rtol = self.numerics.poisson_rtol
+        target = self.numerics.divergence_tolerance * self.max_speed() / g.dx if kappa is None else None
+        saved = [vc.copy() for vc in self.velocity[:g.dimension]] if target else None
+        iterations, seconds = 0, 0.0
+        for _attempt in range(3):
+            info = project(g, self.bcs, self.velocity, self.density, self.pressure, dt, self.solver,
+                           kappa=kappa, rtol=rtol, maxiter=self.numerics.poisson_maxiter,
+                           gauge_weight=self.phi_gas)
+            iterations += info.iterations
+            seconds += info.seconds
+            if not target or info.max_divergence <= target or not info.converged:
+                break
+            # a 2-norm residual bounds the largest cell only loosely: tighten by the shortfall
+            rtol = max(rtol * 0.5 * target / info.max_divergence, 1e-15)
+            for c in range(g.dimension):
+                self.velocity[c][...] = saved[c]
+        info.iterations, info.seconds = iterations, seconds
         fill_velocity_halos(self.grid, self.bcs, self.velocity, self.time + dt, set_normal=False)
         return info
 

@@ -110,7 +110,8 @@ def build_model(case) -> Model:
     gas_props = PhaseProperties(gas.density, gas.viscosity, gas.sound_speed) if gas else liquid_props
     n = case.numerics
     numerics = Numerics(les=n.les, smagorinsky=n.smagorinsky, compressible_gas=n.compressible_gas,
-                        poisson=n.poisson, poisson_rtol=n.poisson_rtol, poisson_maxiter=n.poisson_maxiter)
+                        poisson=n.poisson, poisson_rtol=n.poisson_rtol, poisson_maxiter=n.poisson_maxiter,
+                        divergence_tolerance=n.divergence_tolerance)
     model = Model(grid, boundary_conditions(case), gas_props, liquid_props, gravity=case.domain.gravity,
                   numerics=numerics)
     interior = grid.interior()

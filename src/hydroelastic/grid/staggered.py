@@ -43,7 +43,7 @@ class StaggeredGrid:
     # --- sizes -----------------------------------------------------------------------
     @property
     def halo(self) -> tuple[int, int, int]:
-        """Halo width per axis (cells): 2 in x and y, 2 in z only in 3D."""
+        """Halo width per axis (cells): HALO (3) in x and y, and in z only in 3D."""
         return (HALO, HALO, HALO if self.dimension == 3 else 0)
 
     @property

@@ -253,6 +253,9 @@ class Numerics(_Model):
     poisson: Literal["mgpcg", "pyamg"] = _field("mgpcg", unit="", doc="pressure Poisson solver (M5)")
     poisson_rtol: float = _field(1e-8, unit="1", doc="relative residual tolerance of the Poisson solve", gt=0, lt=1)
     poisson_maxiter: int = _field(200, unit="1", doc="iteration limit of the Poisson solve", ge=1, le=100_000)
+    divergence_tolerance: float = _field(1e-8, unit="1", doc="max |div u| after the projection, as a fraction "
+                                         "of U/dx, where all phases are incompressible (the solve is tightened "
+                                         "until it holds)", gt=0, lt=1)
     les: bool = _field(True, unit="", doc="Smagorinsky LES sub-grid viscosity")
     smagorinsky: float = _field(0.15, unit="1", doc="Smagorinsky constant C_s", ge=0, le=0.5)
     compressible_gas: bool = _field(True, unit="", doc="use the gas sound speed in M5 when one is given")

@@ -1,0 +1,32 @@
+"""The quick versions of every registered verification problem pass (the suite's coarse validation).
+
+Parametrised over the registry, so a new problem is run here as soon as it is registered.
+Each metric carries its own reference and tolerance, stated where the problem is defined
+(``src/hydroelastic/verification/``) with its source: Ghia et al. (1982) for the cavity,
+the exact Taylor-Green decay, rho g h for the hydrostatic tank, exact translation for CIP.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from hydroelastic.verification import PROBLEMS
+
+# cip-advection is run (and its numbers asserted one by one) in tests/test_cip.py
+NAMES = sorted(n for n in PROBLEMS if n != "cip-advection")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_quick_verification_passes(name, tmp_path):
+    problem = PROBLEMS[name]
+    result = problem.run(True)
+    assert result.metrics, f"{name} measured nothing"
+    for key, metric in result.metrics.items():
+        assert math.isfinite(metric.value), f"{name}: {key} is not finite"
+    failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed}
+    assert not failed, f"{name}: {failed}"
+    if problem.plot is not None:
+        png = tmp_path / f"{name}.png"
+        problem.plot(result, str(png))
+        assert png.stat().st_size > 10_000  # a real figure, not an empty canvas
