@@ -75,9 +75,9 @@ def plot_cavity(result: VerificationResult, path: str) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for run in runs:
         lab = f"Re {run['re']:.0f}, {run['n']}$^{run['dim']}$"
-        axes[0].plot(run["u"], run["y"], "-", label=f"hydroelastic {lab}")
+        axes[0].plot(run["u_dense"], run["dense"], "-", label=f"hydroelastic {lab}")
         axes[0].plot(run["u_ref"], run["y"], "o", mfc="none", label=f"Ghia 1982 Re {run['re']:.0f}")
-        axes[1].plot(run["x"], run["v"], "-", label=f"hydroelastic {lab}")
+        axes[1].plot(run["dense"], run["v_dense"], "-", label=f"hydroelastic {lab}")
         axes[1].plot(run["x"], run["v_ref"], "o", mfc="none", label=f"Ghia 1982 Re {run['re']:.0f}")
     axes[0].set_xlabel("u / U on x = 0.5"); axes[0].set_ylabel("y / L")
     axes[1].set_xlabel("x / L"); axes[1].set_ylabel("v / U on y = 0.5")
@@ -110,7 +110,13 @@ def lid_driven_cavity(quick: bool) -> VerificationResult:
             result.metrics[key + "_from_2D_Ghia"] = Metric(dev, 0.0, 0.15, kind="max", unit="U",
                                                             note="3D flow differs from 2D; sanity bound")
         result.notes.append(f"Re {re:.0f} on {n}^{dim}: steady at t = {t:.1f} L/U after {model.step_count} steps")
+        g = model.grid
+        zc = 0.5 if dim == 3 else 0.5 * g.dx
+        dense = np.linspace(0.0, 1.0, 201)
+        u_dense = [sample(g, model.velocity[0], FACES[0], (0.5, y, zc)) for y in dense]
+        v_dense = [sample(g, model.velocity[1], FACES[1], (x, 0.5, zc)) for x in dense]
         result.data.setdefault("runs", []).append({"re": re, "n": n, "dim": dim, "y": u_ref[:, 0], "u": u,
+                                                   "dense": dense, "u_dense": u_dense, "v_dense": v_dense,
                                                    "u_ref": u_ref[:, col[re]], "x": v_ref[:, 0], "v": v,
                                                    "v_ref": v_ref[:, col[re]]})
     return result
