@@ -30,7 +30,7 @@ def fake_solver(monkeypatch, tmp_path):
     calls = []
     state = {"behaviour": {"steps": 3, "time": 0.01}}
 
-    def run_case(case, out_dir, progress=True):
+    def run_case(case, out_dir, progress=True, resume=False):
         calls.append((case, Path(out_dir), progress))
         (Path(out_dir) / "series.csv").write_text("t\n0\n")
         behaviour = state["behaviour"]
@@ -40,6 +40,10 @@ def fake_solver(monkeypatch, tmp_path):
 
     module = types.ModuleType("hydroelastic.simulation")
     module.run_case = run_case
+
+    class Interrupted(Exception):
+        checkpoint = None
+    module.Interrupted = Interrupted
     monkeypatch.setitem(sys.modules, "hydroelastic.simulation", module)
     monkeypatch.chdir(tmp_path)
     return calls, state

@@ -17,7 +17,7 @@ exit codes:
   0  success (all verification metrics passed)
   1  bad input (case file, --set, arguments) or a failed run
   2  the run diverged (time step fell below time.min_dt)
-  3  interrupted (Ctrl-C)
+  3  interrupted (Ctrl-C or SIGTERM: a checkpoint is written; resume with --resume RUN_DIR)
   4  verification failed (some metric outside its tolerance)
 
 examples:
@@ -57,7 +57,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run a case (a built-in name or a .toml file)", epilog=EPILOG,
                          formatter_class=argparse.RawDescriptionHelpFormatter)
-    run.add_argument("case", metavar="CASE", help="built-in case name (see 'hydroelastic cases') or a .toml path")
+    run.add_argument("case", metavar="CASE", nargs="?",
+                     help="built-in case name (see 'hydroelastic cases') or a .toml path")
+    run.add_argument("--resume", metavar="RUN_DIR", type=Path,
+                     help="continue the run in RUN_DIR from its newest checkpoint (its case.toml, plus any --set)")
     run.add_argument("--out", metavar="DIR", type=Path, help="output directory (default runs/<case name>, "
                      "or runs/<name>-2, -3, ... when that is not empty)")
     run.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[],
@@ -117,17 +120,37 @@ def cmd_run(args: argparse.Namespace) -> int:
     """``hydroelastic run CASE``: load, override, run, report where the results are."""
     from hydroelastic.io.case_loader import CaseError, load_case
 
+    if args.resume is not None:
+        if args.case is not None or args.out is not None:
+            _error("--resume RUN_DIR takes the case and the output folder from RUN_DIR: give no CASE or --out")
+            return EXIT_INPUT
+        source = args.resume / "case.toml"
+        if not source.is_file():
+            _error(f"cannot resume: {source} does not exist (is {args.resume} a run directory?)")
+            return EXIT_INPUT
+    elif args.case is None:
+        _error("give a CASE (a built-in name or a .toml path), or --resume RUN_DIR")
+        return EXIT_INPUT
+    else:
+        source = args.case
     try:
-        case = load_case(args.case, args.overrides)
+        case = load_case(source, args.overrides)
     except CaseError as exc:
         _error(exc)
         return EXIT_INPUT
     try:
-        from hydroelastic.simulation import run_case
+        from hydroelastic.simulation import Interrupted, run_case
     except ImportError as exc:
         _error(f"the solver is not available ({exc})")
         return EXIT_INPUT
-    out = args.out if args.out is not None else default_out_dir(case.name)
+    if args.resume is not None:
+        from hydroelastic.io.checkpoint import latest_checkpoint
+        if latest_checkpoint(args.resume) is None:
+            _error(f"cannot resume: no valid checkpoint in {args.resume / 'checkpoints'}")
+            return EXIT_INPUT
+        out = args.resume
+    else:
+        out = args.out if args.out is not None else default_out_dir(case.name)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -137,10 +160,15 @@ def cmd_run(args: argparse.Namespace) -> int:
         nx, ny, nz = case.cells
         grid = f"{nx} x {ny}" + (f" x {nz}" if case.domain.dimension == 3 else "")
         runtime = f", expected {case.expected_runtime}" if case.expected_runtime else ""
-        print(f"running {case.name}: {grid} cells, to t = {case.time.end:g} s{runtime}; output in {out}")
+        verb = "resuming" if args.resume is not None else "running"
+        print(f"{verb} {case.name}: {grid} cells, to t = {case.time.end:g} s{runtime}; output in {out}")
     start = time.perf_counter()
     try:
-        summary = run_case(case, out, progress=not args.quiet)
+        summary = run_case(case, out, progress=not args.quiet, resume=args.resume is not None)
+    except Interrupted as exc:
+        where = f"; resume with: hydroelastic run --resume {out}" if exc.checkpoint else ""
+        print(f"interrupted: {exc}{where}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     except KeyboardInterrupt:
         print(f"interrupted: partial results in {out}", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -107,6 +107,39 @@ class Model:
                 gauge_weight=self.phi_gas)
         fill_scalar_halos(g, self.bcs, self.pressure)
 
+    # --- checkpoints ---------------------------------------------------------------------------
+    _STATE_ARRAYS = ("phi_liquid", "phi_liquid_gradient", "phi_solid", "phi_gas", "pressure", "density",
+                     "viscosity")
+
+    def checkpoint_state(self) -> dict:
+        """Everything the next step depends on (arrays with halos, SI units; clock in s and steps)."""
+        state: dict = {"time": float(self.time), "step_count": int(self.step_count),
+                       "cells": np.asarray(self.grid.cells), "dx": float(self.grid.dx)}
+        for c in range(3):
+            state[f"velocity_{c}"] = self.velocity[c]
+            state[f"velocity_gradient_{c}"] = self.velocity_gradient[c]
+        for name in self._STATE_ARRAYS:
+            state[name] = getattr(self, name)
+        if hasattr(self, "effective_viscosity"):
+            state["effective_viscosity"] = self.effective_viscosity
+        return state
+
+    def restore_state(self, state: dict) -> None:
+        """Set the model to a state from :meth:`checkpoint_state` (same grid), bit for bit."""
+        cells = tuple(int(n) for n in state["cells"])
+        if cells != tuple(self.grid.cells) or float(state["dx"]) != self.grid.dx:
+            raise ValueError(f"checkpoint grid {cells} cells of {state['dx']} m does not match the case's "
+                             f"{tuple(self.grid.cells)} cells of {self.grid.dx} m")
+        self.time = float(state["time"])
+        self.step_count = int(state["step_count"])
+        for c in range(3):
+            self.velocity[c][...] = state[f"velocity_{c}"]
+            self.velocity_gradient[c][...] = state[f"velocity_gradient_{c}"]
+        for name in self._STATE_ARRAYS:
+            getattr(self, name)[...] = state[name]
+        if "effective_viscosity" in state:
+            self.effective_viscosity = np.array(state["effective_viscosity"])
+
     def fill_halos(self) -> None:
         """Write every halo (and the prescribed boundary-face velocities) from the boundary conditions."""
         fill_velocity_halos(self.grid, self.bcs, self.velocity, self.time, self.velocity_gradient)

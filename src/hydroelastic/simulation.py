@@ -20,6 +20,14 @@ class DivergedError(RuntimeError):
     """The run produced a non-finite value or needed a time step below the floor."""
 
 
+class Interrupted(Exception):
+    """The run stopped on a signal (or a step limit) after writing a checkpoint to resume from."""
+
+    def __init__(self, message: str, checkpoint: Path | None):
+        super().__init__(message)
+        self.checkpoint = checkpoint
+
+
 def field_snapshot(model) -> dict[str, np.ndarray]:
     """Interior cell fields for output: velocity at centres (m/s), pressure (Pa), phases, density (kg/m^3)."""
     sl = model.grid.interior()
@@ -50,6 +58,12 @@ class Simulation:
     fields_interval: float | None = None
     float32_fields: bool = False
     progress: bool = True
+    checkpoint_every: int | None = None        # steps between checkpoints (None: only by wall time)
+    checkpoint_wall: float | None = 600.0      # s of wall time between checkpoints (None: only by steps)
+    checkpoint_keep: int = 2
+    resume: bool = False                        # continue from the newest valid checkpoint in out_dir
+    stop_after_steps: int | None = None         # stop like an interrupt once step_count reaches it
+    handle_signals: bool = True                 # SIGINT / SIGTERM finish the step, checkpoint, stop
     log_lines: list[str] = field(default_factory=list)
 
     def log(self, line: str) -> None:
@@ -72,21 +86,60 @@ class Simulation:
                 raise DivergedError(f"step {model.step_count}, t = {model.time:.6g} s: {name} is not finite at "
                                     f"storage index {tuple(int(i) for i in idx)}; lower time.cfl or time.max_dt")
 
+    def _simulation_state(self, next_out, next_field, field_index, iterations) -> dict:
+        return {"next_out": next_out, "next_field": next_field, "field_index": field_index,
+                "iterations": np.asarray(iterations, dtype=np.int64), "end": self.end}
+
+    def checkpoint(self, next_out, next_field, field_index, iterations) -> Path | None:
+        """Write a checkpoint of the model and the output schedule (no-op without a run directory)."""
+        if self.out_dir is None:
+            return None
+        from .io.checkpoint import write_checkpoint
+        return write_checkpoint(self.out_dir, self.model.step_count, self.model.checkpoint_state(),
+                                self._simulation_state(next_out, next_field, field_index, iterations),
+                                keep=self.checkpoint_keep)
+
     def run(self) -> dict:
         """Advance to the end time; returns a summary (steps, wall seconds, final time, solver stats)."""
+        import signal
+        import threading
+
         model = self.model
         series = pvd = None
+        next_out, next_field, field_index = 0.0, 0.0, 0
+        iterations: list[int] = []
+        resumed_from = None
+        if self.resume:
+            from .io.checkpoint import latest_checkpoint, read_checkpoint
+            resumed_from = latest_checkpoint(self.out_dir) if self.out_dir is not None else None
+            if resumed_from is None:
+                raise FileNotFoundError(f"no valid checkpoint in {self.out_dir}/checkpoints to resume from")
+            model_state, sim_state = read_checkpoint(resumed_from)
+            model.restore_state(model_state)
+            next_out, next_field = float(sim_state["next_out"]), float(sim_state["next_field"])
+            field_index = int(sim_state["field_index"])
+            iterations = [int(i) for i in np.atleast_1d(sim_state["iterations"])]
         if self.out_dir is not None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
-            series = SeriesWriter(self.out_dir / "series.csv", [p.name for p in self.probes], append=False)
+            # a resumed run drops what the stopped one wrote after its checkpoint
+            series = SeriesWriter(self.out_dir / "series.csv", [p.name for p in self.probes],
+                                  append=self.resume, truncate_after=model.time if self.resume else None)
             if self.fields_interval:
                 (self.out_dir / "fields").mkdir(exist_ok=True)
-                pvd = PvdCollection(self.out_dir / "fields" / "fluid.pvd")
+                pvd_path = self.out_dir / "fields" / "fluid.pvd"
+                if not self.resume and pvd_path.exists():
+                    pvd_path.unlink()
+                pvd = PvdCollection(pvd_path)
+                if self.resume:
+                    pvd.truncate_after(model.time)
         g = model.grid
-        self.log(f"grid {g.cells[:g.dimension]} cells, dx = {g.dx:.6g} m, {g.dimension}D; end time {self.end} s")
+        if resumed_from is not None:
+            self.log(f"resumed from {resumed_from.name}: step {model.step_count}, t = {model.time!r} s")
+        else:
+            self.log(f"grid {g.cells[:g.dimension]} cells, dx = {g.dx:.6g} m, {g.dimension}D; end time {self.end} s")
         wall0 = _time.perf_counter()
-        next_out, next_field, field_index = 0.0, 0.0, 0
-        iterations = []
+        last_checkpoint_wall = wall0
+        steps0 = model.step_count
         eps = 1e-12 * max(self.end, 1.0)
 
         def output():
@@ -101,29 +154,65 @@ class Simulation:
                 while next_field <= model.time + eps:
                     next_field += self.fields_interval
 
-        output()
-        with Progress(self.end, enabled=self.progress, log=self.log if self.out_dir else None) as bar:
-            while model.time < self.end - eps:
-                dt = model.stable_dt(self.cfl, self.max_dt) if self.adaptive else self.max_dt
-                if dt < self.min_dt:
-                    raise DivergedError(f"step {model.step_count}, t = {model.time:.6g} s: time step {dt:.3g} s "
-                                        f"below the floor time.min_dt = {self.min_dt:.3g} s")
-                dt = min(dt, self.end - model.time)
-                report = model.step(dt)
-                if report.projection is not None:
-                    iterations.append(report.projection.iterations)
-                self._check(model)
+        stop_signal: list[int] = []
+        previous_handlers = {}
+        if self.handle_signals and threading.current_thread() is threading.main_thread():
+            def _on_signal(signum, _frame):
+                if stop_signal:  # a second Ctrl-C stops at once
+                    raise KeyboardInterrupt
+                stop_signal.append(signum)
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                previous_handlers[sig] = signal.signal(sig, _on_signal)
+        try:
+            if resumed_from is None:
                 output()
-                bar.update(model.time, dt, model.step_count)
+            with Progress(self.end, enabled=self.progress, log=self.log if self.out_dir else None) as bar:
+                while model.time < self.end - eps:
+                    dt = model.stable_dt(self.cfl, self.max_dt) if self.adaptive else self.max_dt
+                    if dt < self.min_dt:
+                        raise DivergedError(f"step {model.step_count}, t = {model.time:.6g} s: time step "
+                                            f"{dt:.3g} s below the floor time.min_dt = {self.min_dt:.3g} s")
+                    dt = min(dt, self.end - model.time)
+                    report = model.step(dt)
+                    if report.projection is not None:
+                        iterations.append(report.projection.iterations)
+                    self._check(model)
+                    output()
+                    bar.update(model.time, dt, model.step_count)
+                    limit = self.stop_after_steps is not None and model.step_count >= self.stop_after_steps
+                    if stop_signal or limit:
+                        if series is not None:
+                            series.close()
+                        path = self.checkpoint(next_out, next_field, field_index, iterations)
+                        why = f"signal {signal.Signals(stop_signal[0]).name}" if stop_signal else "step limit"
+                        self.log(f"stopped ({why}) at step {model.step_count}, t = {model.time:.6g} s; "
+                                 f"checkpoint {path.name if path else 'not written (no run directory)'}")
+                        raise Interrupted(f"stopped at step {model.step_count}, t = {model.time:.6g} s", path)
+                    now = _time.perf_counter()
+                    due_steps = self.checkpoint_every and model.step_count % self.checkpoint_every == 0
+                    due_wall = self.checkpoint_wall and now - last_checkpoint_wall >= self.checkpoint_wall
+                    if due_steps or due_wall:
+                        if series is not None:
+                            series.flush()
+                        self.checkpoint(next_out, next_field, field_index, iterations)
+                        last_checkpoint_wall = now
+        finally:
+            for sig, handler in previous_handlers.items():
+                signal.signal(sig, handler)
         if series is not None:
             series.close()
+        # a final checkpoint lets a finished run be extended (--resume with a later time.end)
+        self.checkpoint(next_out, next_field, field_index, iterations)
         wall = _time.perf_counter() - wall0
+        steps = model.step_count - steps0
         summary = {"steps": model.step_count, "time": model.time, "wall_seconds": wall,
-                   "steps_per_second": model.step_count / wall if wall > 0 else float("nan"),
+                   "steps_per_second": steps / wall if wall > 0 else float("nan"),
                    "cells": g.ncells,
-                   "cell_updates_per_second": g.ncells * model.step_count / wall if wall > 0 else float("nan"),
+                   "cell_updates_per_second": g.ncells * steps / wall if wall > 0 else float("nan"),
                    "pressure_iterations_mean": float(np.mean(iterations)) if iterations else 0.0,
                    "pressure_iterations_max": int(max(iterations)) if iterations else 0}
+        if resumed_from is not None:
+            summary["resumed_from"] = str(resumed_from)
         self.log(f"done: {summary['steps']} steps in {wall:.1f} s "
                  f"({summary['cell_updates_per_second']:.3g} cell-updates/s), "
                  f"pressure iterations mean {summary['pressure_iterations_mean']:.1f} max {summary['pressure_iterations_max']}")
@@ -132,8 +221,13 @@ class Simulation:
         return summary
 
 
-def run_case(case, out_dir: Path, progress: bool = True) -> dict:
-    """Build and run a validated case, writing case.toml, series.csv, fields/, figures/ and log.txt in out_dir."""
+def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
+             stop_after_steps: int | None = None) -> dict:
+    """Build and run a validated case, writing case.toml, series.csv, fields/, figures/ and log.txt in out_dir.
+
+    ``resume`` continues from the newest valid checkpoint in ``out_dir/checkpoints``;
+    ``stop_after_steps`` stops (with a checkpoint, raising :class:`Interrupted`) at that step.
+    """
     from .cases.builder import build_model, build_probes
     from .io.case_loader import dump_case
 
@@ -151,8 +245,11 @@ def run_case(case, out_dir: Path, progress: bool = True) -> dict:
     sim = Simulation(model, end=t.end, cfl=t.cfl, max_dt=t.max_dt, min_dt=t.min_dt, adaptive=t.adaptive,
                      probes=build_probes(case), out_dir=out_dir, output_interval=case.output.interval,
                      fields_interval=fields_interval or None, float32_fields=case.output.float32_fields,
-                     progress=progress)
-    sim.log(f"case {case.name}: {case.description.splitlines()[0] if case.description else ''}")
+                     progress=progress, checkpoint_every=case.output.checkpoint_steps,
+                     checkpoint_wall=case.output.checkpoint_wall, checkpoint_keep=case.output.checkpoint_keep,
+                     resume=resume, stop_after_steps=stop_after_steps)
+    if not resume:
+        sim.log(f"case {case.name}: {case.description.splitlines()[0] if case.description else ''}")
     summary = sim.run()
     if case.output.figures:
         from .io.figures import make_run_figures

@@ -293,6 +293,10 @@ class Output(_Model):
         None, unit="s", doc="time between VTK field files; default 10 x interval; 0 disables", ge=0)
     figures: bool = _field(True, unit="", doc="draw figures at the end of the run")
     float32_fields: bool = _field(False, unit="", doc="write fields in single precision")
+    checkpoint_steps: int | None = _field(None, unit="1", doc="steps between checkpoints (HDF5, for --resume); "
+                                          "default: by wall time only", ge=1)
+    checkpoint_wall: float | None = _field(600.0, unit="s", doc="wall-clock seconds between checkpoints", gt=0)
+    checkpoint_keep: int = _field(2, unit="1", doc="how many of the newest checkpoints to keep", ge=1, le=1000)
 
     @model_validator(mode="after")
     def _fill(self) -> Output:

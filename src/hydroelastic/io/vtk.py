@@ -321,6 +321,13 @@ class PvdCollection:
         self._entries.append((t, part, name))
         self._write()
 
+    def truncate_after(self, time: float) -> None:
+        """Drop the entries later than ``time`` (s) and rewrite the .pvd (a resumed run rewrites them)."""
+        kept = [e for e in self._entries if e[0] <= float(time)]
+        if len(kept) != len(self._entries):
+            self._entries = kept
+            self._write()
+
     def _write(self) -> None:
         lines = [
             '<?xml version="1.0"?>\n',

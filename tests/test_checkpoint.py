@@ -1,0 +1,130 @@
+"""Checkpoints and exact restart: a stopped and resumed run equals one that was never stopped, bit for bit."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hydroelastic.cli import main
+from hydroelastic.io.case_loader import load_case
+from hydroelastic.io.checkpoint import latest_checkpoint, list_checkpoints, read_checkpoint, write_checkpoint
+from hydroelastic.simulation import Interrupted, run_case
+
+# a coarse dam break (a / 10: 60 x 30 cells) over 0.06 s, fields every 0.01 s: about 150 steps
+OVERRIDES = ["grid.dx=0.005715", "time.end=0.06", "output.interval=0.002", "output.fields_interval=0.01",
+             "output.figures=false"]
+
+
+def _case(extra=()):
+    return load_case("dam-break", OVERRIDES + list(extra))
+
+
+def _outputs(run_dir: Path) -> dict[str, bytes]:
+    """The files a user reads: series.csv, the .pvd and every field file."""
+    files = {"series.csv": (run_dir / "series.csv").read_bytes(),
+             "fluid.pvd": (run_dir / "fields" / "fluid.pvd").read_bytes()}
+    for p in sorted((run_dir / "fields").glob("*.vti")):
+        files[p.name] = p.read_bytes()
+    return files
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("straight")
+    run_case(_case(), out, progress=False)
+    return out
+
+
+def test_stop_and_resume_is_bitwise_identical(uninterrupted, tmp_path):
+    with pytest.raises(Interrupted) as info:
+        run_case(_case(), tmp_path, progress=False, stop_after_steps=37)
+    assert info.value.checkpoint is not None and info.value.checkpoint.exists()
+    summary = run_case(_case(), tmp_path, progress=False, resume=True)
+    assert summary["resumed_from"].endswith("checkpoint_000000037.h5")
+    a, b = _outputs(uninterrupted), _outputs(tmp_path)
+    assert a.keys() == b.keys()
+    for name in a:
+        assert a[name] == b[name], f"{name} differs after the restart"
+
+
+def test_stop_twice_and_resume(uninterrupted, tmp_path):
+    """Stop twice, resuming in between, then resume to the end."""
+    for stop in (9, 23):
+        with pytest.raises(Interrupted):
+            run_case(_case(), tmp_path, progress=False, resume=stop != 9, stop_after_steps=stop)
+    run_case(_case(), tmp_path, progress=False, resume=True)
+    assert _outputs(uninterrupted) == _outputs(tmp_path)
+
+
+def test_finished_run_extended_equals_a_longer_run(tmp_path):
+    """--resume with a later time.end continues from the final checkpoint.
+
+    Not bitwise: the short run's last step was shortened to land on its end time. The series must
+    continue without gaps or repeated rows, and agree with the longer run to the O(dt) that one
+    shortened step makes (front and kinetic energy within 1 %).
+    """
+    from hydroelastic.io.series import read_series
+    long_dir, short_dir = tmp_path / "long", tmp_path / "short"
+    run_case(_case(["time.end=0.08"]), long_dir, progress=False)
+    run_case(_case(["time.end=0.04"]), short_dir, progress=False)
+    run_case(_case(["time.end=0.08"]), short_dir, progress=False, resume=True)
+    a, b = read_series(long_dir / "series.csv"), read_series(short_dir / "series.csv")
+    assert len(a["time"]) == len(b["time"]) and np.all(np.diff(b["time"]) > 0)
+    np.testing.assert_allclose(b["time"], a["time"], rtol=0, atol=1e-9)
+    for col in ("front", "kinetic_energy"):
+        np.testing.assert_allclose(b[col], a[col], rtol=1e-2, atol=1e-6)
+
+
+def test_sigterm_writes_a_checkpoint_and_resume_completes(uninterrupted, tmp_path):
+    """A real SIGTERM to `hydroelastic run` at an arbitrary moment: exit 3, then --resume gives the same files."""
+    run_dir = tmp_path / "run"
+    cmd = [sys.executable, "-m", "hydroelastic", "run", "dam-break", "--out", str(run_dir), "--quiet"]
+    for o in OVERRIDES + ["time.end=0.6"]:  # long enough to be running when the signal comes
+        cmd += ["--set", o]
+    env = dict(os.environ, NUMBA_NUM_THREADS=os.environ.get("NUMBA_NUM_THREADS", "1"))
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    deadline = time.time() + 120
+    series = run_dir / "series.csv"
+    while time.time() < deadline and (not series.exists() or series.stat().st_size < 2000):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the run finished before the signal arrived")
+    assert proc.returncode == 3, err
+    assert "--resume" in err
+    assert latest_checkpoint(run_dir) is not None
+    if read_checkpoint(latest_checkpoint(run_dir))[0]["time"] > 0.06:
+        pytest.skip("the signal came after t = 0.06 s")
+    # resume only to the uninterrupted run's end time, then compare
+    assert main(["run", "--resume", str(run_dir), "--quiet", "--set", "time.end=0.06"]) == 0
+    assert _outputs(uninterrupted) == _outputs(run_dir)
+
+
+def test_checkpoint_round_trip_keep_and_torn_files(tmp_path):
+    state = {"time": 0.125, "step_count": 7, "u": np.arange(12.0).reshape(3, 4), "nested": {"x": 1.5}}
+    for step in range(1, 5):
+        write_checkpoint(tmp_path, step, dict(state, step_count=step), {"next_out": 0.5, "opt": None}, keep=2)
+    assert [p.name for p in list_checkpoints(tmp_path)] == ["checkpoint_000000003.h5", "checkpoint_000000004.h5"]
+    model, sim = read_checkpoint(latest_checkpoint(tmp_path))
+    assert model["step_count"] == 4 and model["time"] == 0.125 and model["nested"]["x"] == 1.5
+    np.testing.assert_array_equal(model["u"], state["u"])
+    assert sim["opt"] is None
+    # a torn newest file (killed mid-write before the rename would never be named so; a damaged one may be)
+    (tmp_path / "checkpoints" / "checkpoint_000000009.h5").write_bytes(b"\x89HDF\r\n torn")
+    assert latest_checkpoint(tmp_path).name == "checkpoint_000000004.h5"
+
+
+def test_resume_without_checkpoint_is_one_line(tmp_path, capsys):
+    from hydroelastic.io.case_loader import dump_case
+    (tmp_path / "case.toml").write_text(dump_case(_case()))
+    assert main(["run", "--resume", str(tmp_path)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error:") and "no valid checkpoint" in err[0]
+    assert main(["run", "--resume", str(tmp_path / "nowhere")]) == 1
