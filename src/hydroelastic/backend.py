@@ -9,7 +9,12 @@ from __future__ import annotations
 
 import os
 
-import numba
+# libgomp (Numba's OpenMP threading layer) spin-waits idle threads by default.  With the many short
+# parallel loops of the MGPCG V-cycle that makes 2 threads slower than 1 on a 2-core machine, and
+# 20x slower when another process shares a core.  Must be set before the OpenMP runtime starts.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numba  # noqa: E402
 import numpy as np
 
 #: Floating-point type of every field and particle array.
@@ -26,7 +31,9 @@ prange = numba.prange
 
 def cell_kernel(fn):
     """Compile a per-cell / per-particle function (scalars and arrays in, scalars out)."""
-    return numba.njit(cache=True, fastmath=FASTMATH, inline="always")(fn)
+    # no IR-level inline="always": LLVM inlines these small functions anyway, and IR inlining
+    # of every call site made the multigrid's first compile several times slower
+    return numba.njit(cache=True, fastmath=FASTMATH)(fn)
 
 
 def loop_driver(fn):

@@ -45,7 +45,19 @@ class PyAMGSolver:
             return SolveInfo(np.zeros((nx, ny, nz)), 0, 0.0, True, t1 - t0, time.perf_counter() - t1)
         start = np.zeros_like(rhs) if x0 is None else np.asarray(x0, dtype=float).ravel().copy()
         residuals: list[float] = []
-        x = ml.solve(rhs, x0=start, tol=rtol, maxiter=maxiter, accel="cg", residuals=residuals)
+        M = ml.aspreconditioner(cycle="V")
+        if singular:
+            # The V-cycle does not see the null space (the constants): its output can carry a
+            # constant part that grows in the CG direction until p.Ap rounds to < 0 and pyamg's
+            # CG aborts ("Indefinite matrix detected").  Remove the mean of z = M r, as MGPCG does.
+            from scipy.sparse.linalg import LinearOperator
+            V = M
+
+            def zero_mean(r):
+                z = V @ r
+                return z - z.mean()
+            M = LinearOperator(A.shape, matvec=zero_mean, dtype=float)
+        x, _ = pyamg.krylov.cg(A, rhs, x0=start, tol=rtol, maxiter=maxiter, M=M, residuals=residuals)
         if singular:
             x = x - x.mean()
         res = float(np.linalg.norm(rhs - A @ x)) / bnorm

@@ -1,0 +1,214 @@
+#!/usr/bin/env python
+"""Full fluid-step benchmark: cell updates per second of ``Model.step`` and its phase split.
+
+The model is the built-in ``dam-break`` case (water column in a closed air-filled tank, water 1000
+and air 1.2 kg/m^3, compressible air, LES) resized so that the grid is exactly 400 x 300 (2D, domain
+0.4 m x 0.3 m, dx = 1 mm) or 128^3 (3D, domain 0.128 m cube, dx = 1 mm).  The water column keeps
+the dam-break proportions: width a = L/6 and height 2a (L the tank length), across the whole
+tank in y in 3D, against the x-low wall.  The case dict is edited inline and validated like a
+case file, then built with ``build_model``.
+
+``model.initialise()``, two warm-up steps (JIT compilation), then ``--steps`` timed steps of
+``model.step(dt)`` with ``dt = model.stable_dt(0.25, 1e-3)``.  The phases are timed by wrapping the
+model's own ``advect`` / ``non_advection`` / ``project`` methods on the instance, so the split comes
+from the very steps that are timed; "other" is the rest (halos, phase update M1, CIP gradients).
+
+    python benchmarks/bench_step.py --steps 5 --json bench_step.json
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import sys
+import time
+import tomllib
+
+import numpy as np
+
+PHASES = ("advect", "non_advection", "project")
+
+
+class CpuMonitor:
+    """Share of the machine's CPU time used by *other* processes while the benchmark ran (Linux).
+
+    A shared machine makes timings of threaded kernels noisy (a parallel loop waits for its slowest
+    thread); this number says how much the run was disturbed (0 = alone on the machine).
+    """
+
+    def __init__(self):
+        self.start = self._read()
+
+    @staticmethod
+    def _read():
+        import resource
+        try:
+            with open("/proc/stat", encoding="ascii") as fh:
+                v = [int(x) for x in fh.readline().split()[1:]]
+            busy = (sum(v) - v[3] - v[4]) / os.sysconf("SC_CLK_TCK")
+        except (OSError, ValueError):
+            busy = None
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        return time.perf_counter(), busy, ru.ru_utime + ru.ru_stime
+
+    def foreign_share(self):
+        t1, b1, o1 = self._read()
+        t0, b0, o0 = self.start
+        if b0 is None or b1 is None or t1 <= t0:
+            return None
+        return max(0.0, ((b1 - b0) - (o1 - o0)) / ((t1 - t0) * (os.cpu_count() or 1)))
+
+
+def case_dict(cells_per_axis, dimension, dx=1e-3):
+    """The dam-break case as a dict, resized to ``cells_per_axis`` cells of ``dx`` metres."""
+    from hydroelastic.io.case_loader import builtin_case_text
+
+    data = tomllib.loads(builtin_case_text("dam-break"))
+    lengths = [n * dx for n in cells_per_axis]
+    data["name"] = f"bench-step-{'x'.join(map(str, cells_per_axis))}"
+    data["domain"]["dimension"] = dimension
+    data["domain"]["lower"] = [0.0] * dimension
+    data["domain"]["upper"] = lengths
+    data["domain"]["gravity"] = [0.0] * (dimension - 1) + [-9.81]
+    data["grid"]["dx"] = dx
+    a = lengths[0] / 6.0
+    column = [a] + [L for L in lengths[1:-1]] + [min(2 * a, lengths[-1])]
+    data["regions"] = [{"phase": "liquid", "shape": "box", "lower": [0.0] * dimension, "upper": column}]
+    if dimension == 3:
+        for face in ("z_low", "z_high"):
+            data["boundaries"][face] = {"type": "wall", "slip": True}
+    data["probes"] = []  # the dam-break probes are 2D points; none are needed here
+    return data
+
+
+def build(cells_per_axis, dimension):
+    from hydroelastic.cases.builder import build_model
+    from hydroelastic.io.case_loader import validate_case
+
+    case = validate_case(case_dict(cells_per_axis, dimension), label="bench_step")
+    assert case.cells[:dimension] == tuple(cells_per_axis), case.cells
+    return build_model(case)
+
+
+def instrument(model):
+    """Wrap the phase methods of ``model`` (on the instance) to accumulate their wall time (s)."""
+    spent = {p: 0.0 for p in PHASES}
+    for phase in PHASES:
+        method = getattr(model, phase)
+
+        def timed(*args, _method=method, _phase=phase, **kw):
+            t0 = time.perf_counter()
+            try:
+                return _method(*args, **kw)
+            finally:
+                spent[_phase] += time.perf_counter() - t0
+        setattr(model, phase, timed)
+    return spent
+
+
+def _pct(x):
+    return "?" if x is None else f"{100 * x:.0f}%"
+
+
+def run(cells_per_axis, dimension, steps, warmup=2, max_foreign=0.1, tries=3):
+    """Build, warm up and time ``steps`` steps; when other processes took more than ``max_foreign``
+    of the CPU, time another ``steps`` steps (up to ``tries`` times) and keep the least disturbed."""
+    t0 = time.perf_counter()
+    model = build(cells_per_axis, dimension)  # build_model already calls initialise()
+    model.initialise()                         # idempotent; kept so the recipe reads as documented
+    t_build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for _ in range(warmup):
+        model.step(model.stable_dt(0.25, 1e-3))
+    t_warm = time.perf_counter() - t0
+    spent = instrument(model)
+    best = None
+    for attempt in range(1, tries + 1):
+        row = _timed_steps(model, spent, cells_per_axis, steps)
+        row.update(build_seconds=t_build, warmup_seconds=t_warm)
+        share = row["foreign_cpu_share"]
+        if best is None or (share is not None and share < best["foreign_cpu_share"]):
+            best = row
+        if share is None or share <= max_foreign:
+            break
+    best["tries"] = attempt
+    return best
+
+
+def _timed_steps(model, spent, cells_per_axis, steps):
+    for p in PHASES:
+        spent[p] = 0.0
+    monitor = CpuMonitor()
+    walls, solve_s, iters, dts = [], 0.0, [], []
+    for _ in range(steps):
+        dt = model.stable_dt(0.25, 1e-3)
+        t0 = time.perf_counter()
+        report = model.step(dt)
+        walls.append(time.perf_counter() - t0)
+        solve_s += report.projection.seconds
+        iters.append(report.projection.iterations)
+        dts.append(dt)
+    n = int(np.prod(cells_per_axis))
+    total = float(sum(walls))
+    split = {p: spent[p] / steps for p in PHASES}
+    split["other"] = total / steps - sum(split.values())
+    return {
+        "cells": list(cells_per_axis), "n": n, "steps": steps, "seconds_per_step": total / steps,
+        "seconds_per_step_median": float(np.median(walls)),
+        "cell_updates_per_second": n * steps / total,
+        "phase_seconds_per_step": split,
+        "phase_share": {p: v / (total / steps) for p, v in split.items()},
+        "pressure_solve_seconds_per_step": solve_s / steps,
+        "pressure_solve_share": solve_s / total,
+        "pressure_iterations": iters, "dt": dts,
+        "step_count_at_end": model.step_count,
+        "max_divergence_last": report.projection.max_divergence,
+        "foreign_cpu_share": monitor.foreign_share(),
+    }
+
+
+def main(argv=None):
+    import numba
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[1])
+    ap.add_argument("--steps", type=int, default=5, help="timed steps per grid (after 2 warm-up steps)")
+    ap.add_argument("--steps-3d", type=int, default=None, help="timed steps on 128^3 (default: --steps)")
+    ap.add_argument("--no-3d", action="store_true", help="skip the 128^3 run")
+    ap.add_argument("--json", metavar="PATH", help="write the results as JSON here")
+    ap.add_argument("--max-foreign", type=float, default=0.1,
+                    help="time more steps (3 tries) when other processes used more than this CPU share")
+    args = ap.parse_args(argv)
+
+    info = {"date": _dt.datetime.now().isoformat(timespec="seconds"), "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
+            "numba_threads": numba.get_num_threads(), "load_average_at_start": list(os.getloadavg())}
+    rows = [run((400, 300), 2, args.steps, max_foreign=args.max_foreign)]
+    print("  400x300 done", file=sys.stderr, flush=True)
+    if not args.no_3d:
+        rows.append(run((128, 128, 128), 3, args.steps_3d or args.steps, max_foreign=args.max_foreign))
+        print("  128^3 done", file=sys.stderr, flush=True)
+
+    print(f"\nFluid step (dam-break tank, water 1000 / air 1.2 kg/m^3, compressible air, LES); "
+          f"{info['numba_threads']} threads, load {info['load_average_at_start'][0]:.2f}")
+    print(f"{'cells':>12s} {'steps':>5s} {'s/step':>8s} {'Mcell/s':>8s} {'advect':>8s} {'non-adv':>8s} "
+          f"{'project':>8s} {'other':>8s} {'solve %':>8s} {'iter':>8s} {'others':>6s}")
+    for r in rows:
+        s = r["phase_seconds_per_step"]
+        cells = "x".join(map(str, r["cells"]))
+        its = f"{min(r['pressure_iterations'])}-{max(r['pressure_iterations'])}"
+        print(f"{cells:>12s} {r['steps']:5d} {r['seconds_per_step']:8.3f} {r['cell_updates_per_second'] / 1e6:8.3f} "
+              f"{s['advect']:8.3f} {s['non_advection']:8.3f} {s['project']:8.3f} {s['other']:8.3f} "
+              f"{100 * r['pressure_solve_share']:7.1f}% {its:>8s} {_pct(r['foreign_cpu_share']):>6s}")
+    print("phase columns: seconds per step; solve %: the pressure solve's share of the step (baseline ratio);\n"
+          "others: CPU share used by other processes during the timed steps (0 % = alone)")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump({"benchmark": "step", "machine": info, "results": rows}, fh, indent=2)
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
