@@ -128,3 +128,30 @@ def test_resume_without_checkpoint_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error:") and "no valid checkpoint" in err[0]
     assert main(["run", "--resume", str(tmp_path / "nowhere")]) == 1
+
+
+def test_blow_up_stops_with_a_clear_message_and_resumes_safer(tmp_path, capsys):
+    """CFL far above 1 with the time-step control off: exit 2, one message naming the quantity and the
+    key to change, a diagnostic snapshot; the kept checkpoint then resumes with adaptive steps."""
+    run_dir = tmp_path / "run"
+    args = ["run", "dam-break", "--out", str(run_dir), "--quiet"]
+    for o in OVERRIDES + ["time.adaptive=false", "time.max_dt=0.02", "output.checkpoint_steps=1000"]:
+        args += ["--set", o]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: the run diverged: step ")
+    assert "Courant number" in err[0] and "time.cfl" in err[0] and "time.adaptive" in err[0]
+    assert list((run_dir / "fields").glob("diverged_*.vti"))
+    assert latest_checkpoint(run_dir) is not None
+    assert main(["run", "--resume", str(run_dir), "--quiet", "--set", "time.adaptive=true"]) == 0
+
+
+def test_plot_redraws_the_figures_of_an_unfinished_run(tmp_path, capsys):
+    with pytest.raises(Interrupted):
+        run_case(_case(), tmp_path, progress=False, stop_after_steps=40)
+    assert not (tmp_path / "figures").exists()
+    assert main(["plot", str(tmp_path)]) == 0
+    for name in ("series.png", "snapshots.png"):
+        assert (tmp_path / "figures" / name).stat().st_size > 10_000
+    assert main(["plot", str(tmp_path / "nowhere")]) == 1
+    assert capsys.readouterr().err.strip().startswith("error:")

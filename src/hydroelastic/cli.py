@@ -24,6 +24,7 @@ examples:
   hydroelastic cases
   hydroelastic run dam-break --set grid.dx=0.0057150 --set time.end=0.1
   hydroelastic verify --quick --json verify.json
+  hydroelastic plot runs/dam-break
 """
 
 
@@ -72,6 +73,11 @@ def build_parser() -> argparse.ArgumentParser:
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     cases.add_argument("--show", metavar="NAME", help="print the TOML file of built-in case NAME")
     cases.set_defaults(handler=cmd_cases)
+
+    plot = sub.add_parser("plot", help="redraw the figures of a run from its files (also of an unfinished run)",
+                          epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    plot.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="a run directory")
+    plot.set_defaults(handler=cmd_plot)
 
     verify = sub.add_parser("verify", help="run the verification problems against their references",
                             epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -218,6 +224,31 @@ def cmd_cases(args: argparse.Namespace) -> int:
             runtime = ""
         tail = f"  ({runtime})" if runtime else ""
         print(f"{name:<{width}}  {case_summary(name)}{tail}")
+    return EXIT_OK
+
+
+# ---------------------------------------------------------------------------------------- plot
+def cmd_plot(args: argparse.Namespace) -> int:
+    """``hydroelastic plot RUN_DIR``: redraw RUN_DIR/figures/*.png from series.csv and fields/."""
+    from hydroelastic.io.figures import make_run_figures
+
+    run_dir = args.run_dir
+    if not run_dir.is_dir():
+        _error(f"{run_dir} is not a directory")
+        return EXIT_INPUT
+    if not (run_dir / "series.csv").exists() and not (run_dir / "fields" / "fluid.pvd").exists():
+        _error(f"{run_dir} holds neither series.csv nor fields/fluid.pvd: not a run directory")
+        return EXIT_INPUT
+    try:
+        made = make_run_figures(run_dir)
+    except (OSError, ValueError) as exc:
+        _error(f"cannot draw the figures of {run_dir}: {exc}")
+        return EXIT_INPUT
+    if not made:
+        _error(f"{run_dir} has no data to plot yet (fewer than two output times)")
+        return EXIT_INPUT
+    for path in made:
+        print(path)
     return EXIT_OK
 
 

@@ -79,12 +79,43 @@ class Simulation:
         write_vti(self.out_dir / name, g.origin, g.dx, g.cells, field_snapshot(self.model), float32=self.float32_fields)
         pvd.add(self.model.time, name.split("/", 1)[1])
 
-    def _check(self, model) -> None:
-        for name, arr in (("pressure", model.pressure), ("u", model.velocity[0]), ("v", model.velocity[1])):
-            if not np.all(np.isfinite(arr)):
-                idx = np.argwhere(~np.isfinite(arr))[0]
-                raise DivergedError(f"step {model.step_count}, t = {model.time:.6g} s: {name} is not finite at "
-                                    f"storage index {tuple(int(i) for i in idx)}; lower time.cfl or time.max_dt")
+    def _check(self, model, dt: float) -> None:
+        """Stop with a message naming step, time, quantity, cell and the case key to change."""
+        g: StaggeredGrid = model.grid
+        fields = [("pressure", model.pressure, "pressure (Pa)"), ("phi_liquid", model.phi_liquid, "liquid fraction")]
+        fields += [(f"velocity_{'xyz'[c]}", model.velocity[c], f"velocity {'xyz'[c]} (m/s)") for c in range(g.dimension)]
+        where = f"step {model.step_count}, t = {model.time:.6g} s"
+        for _, arr, label in fields:
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                idx = tuple(int(i) - h for i, h in zip(np.argwhere(bad)[0], g.halo))
+                raise DivergedError(f"{where}: {label} is not finite at cell {idx[:g.dimension]} "
+                                    f"(logical index; halo cells are negative or >= the cell count); "
+                                    f"likely cause: a time step too large for the flow; lower time.cfl "
+                                    f"(now {self.cfl:g}) or time.max_dt (now {self.max_dt:g} s)")
+        speed = model.max_speed()
+        courant = speed * dt / g.dx
+        if courant > 1.0:
+            raise DivergedError(f"{where}: Courant number {courant:.3g} > 1 after the step (max speed "
+                                f"{speed:.4g} m/s, dt {dt:.3g} s, dx {g.dx:.4g} m): CIP is unstable there; "
+                                f"lower time.cfl (now {self.cfl:g}) or time.max_dt (now {self.max_dt:g} s)"
+                                + ("" if self.adaptive else ", or set time.adaptive = true"))
+        info = model.report.projection
+        if info is not None and not info.converged:
+            raise DivergedError(f"{where}: the pressure solve did not converge (relative residual "
+                                f"{info.residual:.3g} after {info.iterations} iterations); raise "
+                                f"numerics.poisson_maxiter or numerics.poisson_rtol, or lower time.cfl")
+
+    def _diagnostic_snapshot(self) -> Path | None:
+        """Write the failing state as fields/diverged_<step>.vti for a look in ParaView."""
+        if self.out_dir is None:
+            return None
+        g: StaggeredGrid = self.model.grid
+        path = self.out_dir / "fields" / f"diverged_{self.model.step_count:06d}.vti"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with np.errstate(all="ignore"):
+            write_vti(path, g.origin, g.dx, g.cells, field_snapshot(self.model))
+        return path
 
     def _simulation_state(self, next_out, next_field, field_index, iterations) -> dict:
         return {"next_out": next_out, "next_field": next_field, "field_index": field_index,
@@ -166,6 +197,8 @@ class Simulation:
         try:
             if resumed_from is None:
                 output()
+                # a first checkpoint, so that even an early blow-up leaves a state to resume from
+                self.checkpoint(next_out, next_field, field_index, iterations)
             with Progress(self.end, enabled=self.progress, log=self.log if self.out_dir else None) as bar:
                 while model.time < self.end - eps:
                     dt = model.stable_dt(self.cfl, self.max_dt) if self.adaptive else self.max_dt
@@ -176,7 +209,14 @@ class Simulation:
                     report = model.step(dt)
                     if report.projection is not None:
                         iterations.append(report.projection.iterations)
-                    self._check(model)
+                    try:
+                        self._check(model, dt)
+                    except DivergedError as exc:
+                        snap = self._diagnostic_snapshot()
+                        self.log(f"diverged: {exc}")
+                        if snap is not None:
+                            exc.args = (f"{exc} [state written to {snap}; the last good checkpoint is kept]",)
+                        raise
                     output()
                     bar.update(model.time, dt, model.step_count)
                     limit = self.stop_after_steps is not None and model.step_count >= self.stop_after_steps

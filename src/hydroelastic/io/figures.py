@@ -59,7 +59,7 @@ def plot_snapshots(run_dir: Path, path: Path, count: int = 4) -> Path | None:
         return None
     pick = np.unique(np.linspace(0, len(entries) - 1, min(count, len(entries))).round().astype(int))
     plt = _pyplot()
-    fig, axes = plt.subplots(len(pick), 1, figsize=(7, 2.4 * len(pick) + 0.4), squeeze=False)
+    fig, axes = plt.subplots(len(pick), 1, figsize=(7, 2.6 * len(pick) + 0.4), squeeze=False, layout="constrained")
     for ax, n in zip(axes[:, 0], pick):
         t, f = entries[n]
         origin, spacing, cells, data = read_vti(f)
@@ -80,7 +80,7 @@ def plot_snapshots(run_dir: Path, path: Path, count: int = 4) -> Path | None:
         ax.set_title(f"t = {t:.4f} s", fontsize=10)
         ax.set_ylabel("y (m)")
     axes[-1, 0].set_xlabel("x (m)")
-    fig.colorbar(im, ax=axes[:, 0].tolist(), label="liquid fraction", shrink=0.8)
+    fig.colorbar(im, ax=axes[:, 0].tolist(), label="liquid fraction", shrink=0.6)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
