@@ -25,39 +25,12 @@ import time
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _common import CpuMonitor  # noqa: E402
+
 RATIO = 1000.0
 TARGET_400x300_S = 0.1    # s, MGPCG on 400x300 including set-up
 TARGET_SCALING = 5.0      # 800x600 / 400x300 time for 4x the cells
-
-
-class CpuMonitor:
-    """Share of the machine's CPU time used by *other* processes while the benchmark ran (Linux).
-
-    A shared machine makes timings of threaded kernels noisy (a parallel loop waits for its slowest
-    thread); this number says how much the run was disturbed (0 = alone on the machine).
-    """
-
-    def __init__(self):
-        self.start = self._read()
-
-    @staticmethod
-    def _read():
-        import resource
-        try:
-            with open("/proc/stat", encoding="ascii") as fh:
-                v = [int(x) for x in fh.readline().split()[1:]]
-            busy = (sum(v) - v[3] - v[4]) / os.sysconf("SC_CLK_TCK")
-        except (OSError, ValueError):
-            busy = None
-        ru = resource.getrusage(resource.RUSAGE_SELF)
-        return time.perf_counter(), busy, ru.ru_utime + ru.ru_stime
-
-    def foreign_share(self):
-        t1, b1, o1 = self._read()
-        t0, b0, o0 = self.start
-        if b0 is None or b1 is None or t1 <= t0:
-            return None
-        return max(0.0, ((b1 - b0) - (o1 - o0)) / ((t1 - t0) * (os.cpu_count() or 1)))
 
 
 def tank_density(cells, lengths, seed=7, drops=5):
