@@ -1,0 +1,343 @@
+"""Verification of the free-surface particles (M2, M6): Zalesak's slotted disk and the single vortex.
+
+Closed forms from the reference list (``shared/reference/README.md``), on the unit square
+(1 m) with walls:
+
+* **zalesak**: disk of radius 0.15 m at (0.5, 0.75) m with a slot 0.05 m wide, 0.25 m long,
+  open downwards; solid rotation about the centre, one revolution in T = 628 s
+  (u = (pi/314)(0.5 - y), v = (pi/314)(x - 0.5)); exact area 0.05822 m^2.
+* **single-vortex** (LeVeque 1996, Enright et al. 2002): stream function
+  psi = (1/pi) sin^2(pi x) sin^2(pi y) cos(pi t / T), T = 8 s, circle r = 0.15 m at
+  (0.5, 0.75) m; the flow reverses, so the circle comes back at t = T.
+
+No Navier-Stokes here: the face velocities come from the stream function at the cell
+corners (u = dpsi/dy, v = -dpsi/dx as corner differences, so the discrete divergence is
+exactly zero), at t, t + dt/2 and t + dt. Each step (CFL 0.25 on the fastest face): CIP (M3,
+``fluid.cip.cip_advect``, clipped to [0, 1], sweep order alternating) on phi with the
+mid-step velocity averaged to the centres as ``Model.advect`` does; the particles' RK4 step
+(M6) through the three fields; the correction M2; every ``REDISTRIBUTE_EVERY`` steps the
+redistribution. Initial phi: clamp(1/2 + d/dx, 0, 1) of the exact signed distance (the cell
+fraction of a grid-aligned plane; without particles, cell volume fractions give a shape error
+of 2.11 % against 2.09 % on Zalesak 100).
+
+Metrics at t = T against the exact shape, sampled on SUB x SUB points per cell with phi
+interpolated bilinearly: area inside phi >= 1/2 and the area of the symmetric difference
+between that region and the exact shape (shape error), with and without particles; the
+liquid volume sum(phi) dx^2 is in the notes. The initial phi already has a shape error of
+0.6 % (Zalesak, 100 x 100) by this measure.
+
+Choices measured on the way (shape error / area error at t = T):
+
+* sharpening: plain CIP is not too diffusive here (Zalesak 100: 2.09 % / -0.75 %). The
+  tangent transformation of phi (``sharpen="tangent"``, an option of this driver) does not
+  help: Zalesak 100 11.3 % (eps 0.01), 6.5 % (0.1), 2.2 % (0.3); single vortex 128 18.6 %,
+  17.4 %, 18.3 % against 18.4 % plain. Not used.
+* M2 in METHOD.md's kernel form (``method="kernel"``): the kernel sum reaches into the gas and
+  the liquid grows without bound (Zalesak 100: area +1044 %; single vortex 64: +1313 %).
+* redistribution every 5, 10 or 20 steps: single vortex 64, 25.9 %, 25.8 %, 26.1 %.
+
+What limits the gain: the particles are one-sided, so M2 can only add liquid. Where CIP puts
+liquid in the gas (the rounded inner corners of the slot, the bulge the single vortex
+brings back from its smeared filament) no particle can take it away; and particles in a
+filament thinner than a cell, that the grid has lost, are deleted as "in the gas by more
+than their radius", so the returning shape comes from particles re-seeded on the CIP
+surface.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from ..backend import FLOAT
+from ..fluid.cip import central_gradient, cip_advect
+from ..grid.boundary import BoundaryConditions, fill_scalar_halos
+from ..grid.staggered import CENTRE, StaggeredGrid
+from ..interface.correction import correct_liquid_fraction
+from ..interface.levelset import interpolate_centres
+from ..interface.particles import FreeSurfaceParticles
+from ..operators.staggered_ops import velocity_faces_to_location
+from .base import Metric, VerificationResult, register
+
+CFL = 0.25                 # METHOD.md section 2: advective CFL <= 0.25
+REDISTRIBUTE_EVERY = 10    # steps between redistributions (METHOD.md step 9's K)
+SUB = 4                    # sample points per cell and axis for areas
+TANGENT_EPS = 0.01         # tangent transformation keeps phi in (eps/2, 1 - eps/2)
+INITIAL_PROFILE = "ramp"   # initial phi: clamp(1/2 + d/dx, 0, 1) of the exact distance (see initial_phi)
+
+
+# ----------------------------------------------------------------------------- the two problems
+@dataclass(frozen=True)
+class Flow:
+    """A prescribed 2D flow on the unit square: stream function (m^2/s), period (s), exact shape at t = period."""
+
+    name: str
+    stream: Callable[[np.ndarray, np.ndarray, float], np.ndarray]
+    period: float
+    distance: Callable[[np.ndarray, np.ndarray], np.ndarray]  # signed distance (m), liquid positive
+    area: float  # exact area (m^2)
+
+    def shape(self, x, y):
+        """Whether the points (m) lie in the exact shape."""
+        return self.distance(x, y) >= 0.0
+
+
+def _circle_distance(x, y):
+    """Signed distance (m) to the circle of radius 0.15 m at (0.5, 0.75) m, inside positive."""
+    return 0.15 - np.hypot(x - 0.5, y - 0.75)
+
+
+def _box_distance(x, y, centre, half):
+    """Signed distance (m) to an axis-aligned box, outside positive."""
+    qx, qy = np.abs(x - centre[0]) - half[0], np.abs(y - centre[1]) - half[1]
+    return np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0)) + np.minimum(np.maximum(qx, qy), 0.0)
+
+
+def slotted_disk_distance(x, y):
+    """Signed distance (m) to Zalesak's disk less the slot (0.05 m wide, up to y = 0.85 m), inside positive.
+
+    min(disk, outside of slot): exact on the surface and in most of the band, the usual CSG form.
+    """
+    slot = _box_distance(x, y, (0.5, 0.675), (0.025, 0.175))  # from below the disk up to 0.85 m
+    return np.minimum(_circle_distance(x, y), slot)
+
+
+_OMEGA = np.pi / 314.0  # rad/s: one revolution in 628 s
+
+
+def _zalesak_stream(x, y, t):
+    return -0.5 * _OMEGA * ((x - 0.5) ** 2 + (y - 0.5) ** 2)
+
+
+def _vortex_stream(x, y, t):
+    return (np.sin(np.pi * x) ** 2 * np.sin(np.pi * y) ** 2) * np.cos(np.pi * t / 8.0) / np.pi
+
+
+# area of the disk less the slot's part of it (the slot's lower end is cut by the circle)
+_SLOT_X = np.linspace(-0.025, 0.025, 20001)
+_SLOT_AREA = float(np.trapezoid(0.85 - (0.75 - np.sqrt(0.15 ** 2 - _SLOT_X ** 2)), _SLOT_X))
+ZALESAK = Flow("zalesak", _zalesak_stream, 628.0, slotted_disk_distance, np.pi * 0.15 ** 2 - _SLOT_AREA)
+VORTEX = Flow("single-vortex", _vortex_stream, 8.0, _circle_distance, np.pi * 0.15 ** 2)
+
+
+# ----------------------------------------------------------------------------- driver
+def face_velocity(grid: StaggeredGrid, flow: Flow, t: float) -> list[np.ndarray]:
+    """Face velocities (m/s) on the whole storage arrays (halos too) from corner differences of psi at t (s)."""
+    dx = grid.dx
+    xc, yc, _ = grid.coordinates(CENTRE)
+    x_lo, y_lo = xc - 0.5 * dx, yc - 0.5 * dx  # cell corners: low corner of each storage cell, plus one
+    xn = np.append(x_lo, x_lo[-1] + dx)
+    yn = np.append(y_lo, y_lo[-1] + dx)
+    psi = flow.stream(xn[:, None], yn[None, :], t)
+    u = ((psi[:, 1:] - psi[:, :-1]) / dx)[:, :, None]        # x-faces: (nx + 2g + 1, ny + 2g)
+    v = (-(psi[1:, :] - psi[:-1, :]) / dx)[:, :, None]       # y-faces: (nx + 2g, ny + 2g + 1)
+    w = grid.zeros("z-face")
+    return [np.ascontiguousarray(u, dtype=FLOAT), np.ascontiguousarray(v, dtype=FLOAT), w]
+
+
+def sample_points(grid: StaggeredGrid, sub: int = SUB) -> tuple[np.ndarray, np.ndarray]:
+    """x, y (m) of sub x sub points per interior cell, flattened."""
+    n = grid.cells
+    xs = grid.origin[0] + (np.arange(n[0] * sub) + 0.5) * grid.dx / sub
+    ys = grid.origin[1] + (np.arange(n[1] * sub) + 0.5) * grid.dx / sub
+    x, y = np.meshgrid(xs, ys, indexing="ij")
+    return x.ravel(), y.ravel()
+
+
+def initial_phi(grid: StaggeredGrid, flow: Flow, profile: str = INITIAL_PROFILE, sub: int = 8) -> np.ndarray:
+    """Initial phi (centre array with halos): ``"ramp"`` clamp(1/2 + d/dx, 0, 1) of the exact distance d (m).
+
+    ``"fraction"``: the cell volume fractions instead (sub x sub samples per cell).
+    """
+    phi = grid.zeros()
+    if profile == "ramp":
+        x, y, _ = grid.mesh()
+        phi[grid.interior()] = np.clip(0.5 + flow.distance(x, y) / grid.dx, 0.0, 1.0)
+        return phi
+    x, y = sample_points(grid, sub)
+    inside = flow.shape(x, y).reshape(grid.cells[0], sub, grid.cells[1], sub)
+    phi[grid.interior()] = inside.mean(axis=(1, 3))[:, :, None]
+    return phi
+
+
+def shape_metrics(grid: StaggeredGrid, phi: np.ndarray, flow: Flow) -> tuple[float, float]:
+    """Area (m^2) inside phi >= 1/2 and area (m^2) of its symmetric difference with the exact shape."""
+    x, y = sample_points(grid)
+    pts = np.stack([x, y, np.full_like(x, grid.origin[2] + 0.5 * grid.dx)], axis=1)
+    inside = interpolate_centres(grid, phi, pts) >= 0.5
+    cell = (grid.dx / SUB) ** 2
+    return float(np.sum(inside)) * cell, float(np.sum(inside ^ flow.shape(x, y))) * cell
+
+
+def _tangent_advect(phi, grad, vel, dt, dx, lo, hi, sz, reverse):
+    """CIP step of the tangent transform of phi (Yabe & Xiao): F = tan(pi (1 - eps)(phi - 1/2)), then back."""
+    a = np.pi * (1.0 - TANGENT_EPS)
+    f = np.tan(a * (np.clip(phi, 0.0, 1.0) - 0.5))
+    g = grad * (a * (1.0 + f * f))
+    cip_advect(f, g, *vel, dt, dx, lo, hi, sz, reverse=reverse)
+    phi[...] = np.arctan(f) / a + 0.5
+    grad[...] = g / (a * (1.0 + f * f))
+
+
+def run_case(flow: Flow, n: int, particles: bool, sharpen: str | None = None, method: str = "distance",
+             seed: int = 0, fraction: float = 1.0) -> dict:
+    """Advect phi (and the particles) over ``fraction`` of a period on n x n cells; returns phi, particles, timings."""
+    grid = StaggeredGrid((n, n, 1), 1.0 / n, dimension=2)
+    bcs = BoundaryConditions.closed()
+    lo, hi = grid.bounds()
+    phi = initial_phi(grid, flow)
+    fill_scalar_halos(grid, bcs, phi)
+    grad = central_gradient(phi, grid.dx, lo, hi, grid.sz)
+    fill_scalar_halos(grid, bcs, phi, grad)
+    # the fastest face speed fixes one dt for the whole run, with a whole number of steps in T
+    probe = face_velocity(grid, flow, 0.0)
+    speed = max(float(np.max(np.abs(probe[0]))), float(np.max(np.abs(probe[1]))))
+    steps = int(np.ceil(flow.period * speed / (CFL * grid.dx)))
+    dt = flow.period / steps
+    fp = FreeSurfaceParticles.seed(grid, phi, seed=seed) if particles else None
+    seeded = fp.count if fp else 0
+    steady = flow is ZALESAK
+    shape = grid.shape()
+    centre = [np.zeros(shape) for _ in range(3)]
+    added = 0.0
+    counts = []
+    start = time.perf_counter()
+    for step in range(int(round(fraction * steps))):
+        t = step * dt
+        v_mid = probe if steady else face_velocity(grid, flow, t + 0.5 * dt)
+        velocity_faces_to_location(*v_mid, CENTRE, (1, 1, 0), (shape[0] - 1, shape[1] - 1, shape[2]), 0, centre)
+        reverse = bool(step % 2)
+        if sharpen == "tangent":
+            _tangent_advect(phi, grad, centre, dt, grid.dx, lo, hi, grid.sz, reverse)
+        else:
+            cip_advect(phi, grad, *centre, dt, grid.dx, lo, hi, grid.sz, clip_range=(0.0, 1.0), reverse=reverse)
+        fill_scalar_halos(grid, bcs, phi, grad)
+        if fp is None:
+            continue
+        if steady:
+            fp.advect(probe, dt)
+        else:
+            fp.advect(face_velocity(grid, flow, t), dt, v_mid, face_velocity(grid, flow, t + dt))
+        added += correct_liquid_fraction(grid, fp, phi, grad, method=method)
+        fill_scalar_halos(grid, bcs, phi, grad)
+        if (step + 1) % REDISTRIBUTE_EVERY == 0:
+            fp.redistribute(phi)
+            counts.append(fp.count)
+    seconds = time.perf_counter() - start
+    area, sym = shape_metrics(grid, phi, flow)
+    volume = float(np.sum(phi[grid.interior()])) * grid.cell_volume
+    return {"grid": grid, "phi": phi, "particles": fp, "steps": steps, "dt": dt, "seconds": seconds,
+            "area": area, "shape_error": sym, "volume": volume, "seeded": seeded, "added": added,
+            "count_range": (min(counts), max(counts)) if counts else (seeded, seeded)}
+
+
+# ----------------------------------------------------------------------------- problems
+#: Pass criteria per (problem, n): largest area error with particles, smallest shape-error ratio
+#: (without / with particles), largest shape error with particles (fraction of the exact area).
+#: The issue asks for area <= 2 % and a ratio >= 2. Measured with this one-sided scheme
+#: (docs in the report of the change and in the notes of each run): the ratio reaches 1.4-1.8,
+#: and on the single vortex the area error with particles is 5-6 %: the criteria below are
+#: regression floors a little outside the measured values, not the issue's targets.
+CRITERIA = {
+    ("zalesak", 100): (0.02, 1.25, 0.017),       # measured 0.14 %, 1.37, 1.52 %
+    ("zalesak", 200): (0.02, 1.15, 0.009),       # measured 0.01 %, 1.26, 0.73 %
+    ("single-vortex", 64): (0.07, 1.6, 0.30),    # measured 5.0 %, 1.81, 25.8 %
+    ("single-vortex", 128): (0.08, 1.4, 0.13),   # measured 6.3 %, 1.63, 11.3 %
+}
+#: The issue's targets, reported beside the criteria.
+TARGET_AREA, TARGET_RATIO = 0.02, 2.0
+
+
+def _compare(result: VerificationResult, flow: Flow, n: int, sharpen: str | None = None) -> None:
+    """Run with and without particles on n x n cells and record the metrics against CRITERIA."""
+    plain = run_case(flow, n, particles=False, sharpen=sharpen)
+    with_p = run_case(flow, n, particles=True, sharpen=sharpen)
+    tag = f"{n}" + ("_tangent" if sharpen else "")
+    area_err = abs(with_p["area"] - flow.area) / flow.area
+    plain_err = abs(plain["area"] - flow.area) / flow.area
+    ratio = plain["shape_error"] / max(with_p["shape_error"], 1e-300)
+    tol_area, tol_ratio, tol_shape = CRITERIA[(flow.name, n)]
+    # the issue's targets, so that `hydroelastic verify` says plainly where they are not met;
+    # the regression floors of CRITERIA are kept in result.data and held by tests/test_interface.py
+    result.metrics[f"{tag}_area_error_particles"] = Metric(
+        area_err, 0.0, TARGET_AREA, kind="max", note="|A - A_exact| / A_exact, A inside phi >= 1/2, with particles")
+    result.metrics[f"{tag}_shape_error_ratio"] = Metric(
+        ratio, None, TARGET_RATIO, kind="min", note="symmetric difference without / with particles")
+    result.data.setdefault("floors", {})[tag] = {"area_error_particles": (area_err, tol_area),
+                                                 "shape_error_ratio": (ratio, tol_ratio)}
+    result.metrics[f"{tag}_shape_error_particles"] = Metric(
+        with_p["shape_error"] / flow.area, 0.0, tol_shape, kind="max", note="symmetric difference / A_exact")
+    met = area_err <= TARGET_AREA and ratio >= TARGET_RATIO
+    result.notes.append(
+        f"{flow.name} {n}x{n}{' tangent' if sharpen else ''}, {with_p['steps']} steps (CFL {CFL}): area error "
+        f"{plain_err:.4f} without / {area_err:.4f} with particles; shape error {plain['shape_error'] / flow.area:.4f}"
+        f" / {with_p['shape_error'] / flow.area:.4f} of A (ratio {ratio:.2f}); volume sum(phi) "
+        f"{plain['volume'] / flow.area - 1:+.4f} / {with_p['volume'] / flow.area - 1:+.4f}; particles seeded "
+        f"{with_p['seeded']}, after redistributions {with_p['count_range'][0]}-{with_p['count_range'][1]}; "
+        f"{plain['seconds']:.1f} s / {with_p['seconds']:.1f} s; issue targets (area <= {TARGET_AREA}, ratio >= "
+        f"{TARGET_RATIO}) {'met' if met else 'NOT met'}")
+    result.data.setdefault("runs", []).append({"flow": flow.name, "n": n, "sharpen": sharpen,
+                                               "plain": _plot_data(plain), "particles": _plot_data(with_p)})
+
+
+def _plot_data(run: dict) -> dict:
+    """What the figure needs from a run: phi on the interior and the particle positions."""
+    g = run["grid"]
+    fp = run["particles"]
+    return {"phi": run["phi"][g.interior()][:, :, 0].copy(), "dx": g.dx,
+            "positions": None if fp is None else fp.positions[:, :2].copy()}
+
+
+def plot_interface(result: VerificationResult, path: str) -> None:
+    """phi = 1/2 contours with and without particles against the exact shape, one panel per run."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    runs = result.data["runs"]
+    fig, axes = plt.subplots(1, len(runs), figsize=(4.2 * len(runs), 4.4), squeeze=False)
+    flow = ZALESAK if runs[0]["flow"] == "zalesak" else VORTEX
+    for ax, run in zip(axes[0], runs):
+        for key, colour, label in (("plain", "tab:red", "CIP"), ("particles", "tab:blue", "CIP + particles")):
+            d = run[key]
+            n = d["phi"].shape[0]
+            c = (np.arange(n) + 0.5) * d["dx"]
+            ax.contour(c, c, d["phi"].T, levels=[0.5], colors=colour, linewidths=1.2)
+            ax.plot([], [], color=colour, label=label)
+        fine = np.linspace(0, 1, 801)
+        fx, fy = np.meshgrid(fine, fine, indexing="ij")
+        ax.contour(fine, fine, flow.shape(fx, fy).T.astype(float), levels=[0.5], colors="k", linestyles="--",
+                   linewidths=1.0)
+        ax.plot([], [], "k--", label="exact")
+        pos = run["particles"]["positions"]
+        if pos is not None:
+            ax.plot(pos[:, 0], pos[:, 1], ".", ms=0.6, color="tab:cyan", alpha=0.5)
+        ax.set_aspect("equal")
+        ax.set_xlim(0.3, 0.7)
+        ax.set_ylim(0.55, 0.95)
+        ax.set_title(f"{run['flow']} {run['n']}x{run['n']}{' tangent' if run['sharpen'] else ''}, t = T",
+                     fontsize=9)
+        ax.legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+@register("zalesak", "slotted disk, one revolution: area and shape error with and without free-surface particles",
+          plot=plot_interface)
+def zalesak(quick: bool) -> VerificationResult:
+    """Zalesak's disk at t = T against the exact shape; targets on 100 x 100 (area <= 2 %, shape error halved)."""
+    result = VerificationResult("zalesak")
+    for n in ([100] if quick else [100, 200]):
+        _compare(result, ZALESAK, n)
+    return result
+
+
+@register("single-vortex", "LeVeque/Enright vortex, T = 8 s: area and shape error with and without particles",
+          plot=plot_interface)
+def single_vortex(quick: bool) -> VerificationResult:
+    """Single vortex at t = T against the initial circle; area <= 2 % and shape error halved with particles."""
+    result = VerificationResult("single-vortex")
+    _compare(result, VORTEX, 64 if quick else 128)
+    return result

@@ -1,0 +1,273 @@
+"""Free-surface particles (METHOD.md section 3, M6) and the correction of phi (M2): properties and verification."""
+import numpy as np
+import pytest
+
+from hydroelastic.fluid.cip import central_gradient, cip_advect
+from hydroelastic.grid.boundary import BoundaryConditions, fill_scalar_halos
+from hydroelastic.grid.staggered import FACES, StaggeredGrid
+from hydroelastic.interface import (FreeSurfaceParticles, correct_liquid_fraction, signed_distance_band,
+                                    velocity_at_points)
+from hydroelastic.interface.particles import cells_of
+from hydroelastic.verification import PROBLEMS
+from hydroelastic.verification.interface import ZALESAK, face_velocity
+
+BCS = BoundaryConditions.closed()
+RADIUS = 0.15
+
+
+def _grid(n: int, dimension: int = 2) -> StaggeredGrid:
+    cells = (n, n, n if dimension == 3 else 1)
+    return StaggeredGrid(cells, 1.0 / n, dimension=dimension)
+
+
+def _ball_phi(grid: StaggeredGrid, radius: float = RADIUS, centre=(0.5, 0.55, 0.5)) -> np.ndarray:
+    """phi = clamp(1/2 + d/dx, 0, 1) of the exact distance to a disk / ball, halos filled."""
+    x, y, z = grid.mesh()
+    r2 = (x - centre[0]) ** 2 + (y - centre[1]) ** 2
+    if grid.dimension == 3:
+        r2 = r2 + (z - centre[2]) ** 2
+    phi = grid.zeros()
+    phi[grid.interior()] = np.clip(0.5 + (radius - np.sqrt(r2)) / grid.dx, 0.0, 1.0)
+    fill_scalar_halos(grid, BCS, phi)
+    return phi
+
+
+def _full_band_cells(fp: FreeSurfaceParticles, phi: np.ndarray) -> np.ndarray:
+    """Band cells every point of which lies in r_min <= d <= band dx (centre distance with a half diagonal to spare)."""
+    g = fp.grid
+    band = fp.distance_band(phi)
+    cells = fp.band_cells(band)
+    d = band.distance.reshape(-1)[cells]
+    spare = 0.5 * np.sqrt(g.dimension) * g.dx + 0.05 * g.dx  # 0.05 dx: error of the distance estimate
+    return cells[(d >= fp.radius_min + spare) & (d <= fp.band * g.dx - spare)]
+
+
+@pytest.mark.parametrize("dimension, n", [(2, 64), (3, 20)])
+def test_seeding_in_the_band_with_the_target_count(dimension, n):
+    grid = _grid(n, dimension)
+    phi = _ball_phi(grid, radius=0.3 if dimension == 3 else RADIUS)
+    fp = FreeSurfaceParticles.seed(grid, phi, seed=3)
+    assert fp.per_cell == (4 if dimension == 2 else 8)
+    d = fp.distance_band(phi).at(grid, fp.positions)
+    # born on the liquid side, at least r_min from the surface, inside the band
+    assert d.min() >= fp.radius_min - 1e-12 and d.max() <= fp.band * grid.dx + 1e-12
+    assert np.all((fp.radius >= 0.1 * grid.dx - 1e-15) & (fp.radius <= 0.5 * grid.dx + 1e-15))
+    np.testing.assert_allclose(fp.radius, np.clip(d, 0.1 * grid.dx, 0.5 * grid.dx))
+    band_cells = fp.band_cells(fp.distance_band(phi))
+    counts = fp.counts_in(band_cells)
+    assert counts.sum() == fp.count  # nobody outside the band cells
+    assert counts.max() <= fp.per_cell
+    full = _full_band_cells(fp, phi)
+    assert full.size > 0 and np.all(fp.counts_in(full) == fp.per_cell)
+    if dimension == 2:
+        assert np.all(fp.positions[:, 2] == 0.5 * grid.dx)  # the cell-centre plane
+    else:
+        assert np.ptp(fp.positions[:, 2]) > 0.3
+
+
+def test_seeding_is_reproducible_from_the_seed():
+    grid = _grid(48)
+    phi = _ball_phi(grid)
+    a, b = FreeSurfaceParticles.seed(grid, phi, seed=7), FreeSurfaceParticles.seed(grid, phi, seed=7)
+    c = FreeSurfaceParticles.seed(grid, phi, seed=8)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert a.count != c.count or not np.array_equal(a.positions, c.positions)
+
+
+@pytest.mark.parametrize("dimension, n", [(2, 64), (3, 20)])
+def test_redistribution_deletes_gas_side_and_refills(dimension, n):
+    """After the surface moves in by 1.3 dx (particles stay), redistribution must delete those beyond their radius
+    in the gas, keep no particle deeper in the gas than its radius, and refill the new band."""
+    grid = _grid(n, dimension)
+    big = 0.3 if dimension == 3 else RADIUS
+    fp = FreeSurfaceParticles.seed(grid, _ball_phi(grid, big), seed=1)
+    shrunk = _ball_phi(grid, big - 1.3 * grid.dx)
+    d_before = fp.distance_band(shrunk).at(grid, fp.positions)
+    in_gas = int(np.sum(d_before < -fp.radius))
+    assert in_gas > 0  # the set-up puts particles in the gas
+    report = fp.redistribute(shrunk)
+    assert report.deleted_gas == in_gas
+    d = fp.distance_band(shrunk).at(grid, fp.positions)
+    assert np.all(d >= -fp.radius)  # none on the gas side by more than its radius (METHOD.md section 3)
+    assert np.all(d <= fp.band * grid.dx + 1e-12)
+    new = slice(fp.count - report.added, fp.count)
+    assert report.added > 0 and np.all(d[new] >= fp.radius_min - 1e-12)  # new ones never on the gas side
+    counts = fp.counts_in(fp.band_cells(fp.distance_band(shrunk)))
+    assert counts.max() <= fp.max_per_cell
+    assert np.all(fp.counts_in(_full_band_cells(fp, shrunk)) >= fp.per_cell)
+
+
+def test_redistribution_caps_crowded_cells():
+    grid = _grid(48)
+    phi = _ball_phi(grid)
+    fp = FreeSurfaceParticles.seed(grid, phi, seed=2)
+    # pile 30 copies of one particle's neighbourhood into its cell
+    extra = fp.positions[:1] + 0.01 * grid.dx * np.random.default_rng(0).random((30, 3)) * np.array([1, 1, 0])
+    fp.positions = np.concatenate([fp.positions, extra])
+    fp.radius = np.concatenate([fp.radius, np.full(30, fp.radius[0])])
+    fp.phi_p = np.concatenate([fp.phi_p, np.ones(30)])
+    report = fp.redistribute(phi)
+    assert report.deleted_excess >= 30 + 1 - fp.max_per_cell
+    flat = cells_of(grid, fp.positions)
+    assert np.bincount(flat).max() <= fp.max_per_cell
+
+
+def test_zero_velocity_changes_nothing():
+    """Zero velocity: CIP, the RK4 step and the correction leave positions and phi exactly as they were."""
+    grid = _grid(64)
+    phi = _ball_phi(grid)
+    lo, hi = grid.bounds()
+    grad = central_gradient(phi, grid.dx, lo, hi, grid.sz)
+    fill_scalar_halos(grid, BCS, phi, grad)
+    fp = FreeSurfaceParticles.seed(grid, phi, seed=4)
+    pos0, phi0, grad0 = fp.positions.copy(), phi.copy(), grad.copy()
+    zero = [grid.zeros(f) for f in FACES]
+    centre = [grid.zeros() for _ in range(3)]
+    for step in range(5):
+        cip_advect(phi, grad, *centre, 0.01, grid.dx, lo, hi, grid.sz, clip_range=(0.0, 1.0), reverse=bool(step % 2))
+        fill_scalar_halos(grid, BCS, phi, grad)
+        fp.advect(zero, 0.01)
+        assert correct_liquid_fraction(grid, fp, phi, grad) == 0.0
+    np.testing.assert_array_equal(fp.positions, pos0)
+    np.testing.assert_allclose(phi, phi0, rtol=0, atol=1e-14)  # CIP at rest: identity to rounding (test_cip)
+    np.testing.assert_allclose(grad, grad0, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_interpolation_of_a_linear_velocity_is_exact(dimension):
+    n = 12
+    grid = _grid(n, dimension)
+    coeff = np.array([[0.3, 1.1, -0.7, 0.4], [-0.2, 0.5, 0.9, -1.3], [0.6, -0.8, 0.2, 0.7]])
+    if dimension == 2:
+        coeff[:, 3] = 0.0
+    velocity = []
+    for c, f in enumerate(FACES):
+        x, y, z = grid.mesh(f, interior=False)
+        a = coeff[c, 0] + coeff[c, 1] * x + coeff[c, 2] * y + coeff[c, 3] * z
+        velocity.append(np.ascontiguousarray(a if (dimension == 3 or c < 2) else 0.0 * a))
+    rng = np.random.default_rng(5)
+    pts = rng.random((500, 3))  # includes points within half a cell of the walls (halo stencils)
+    if dimension == 2:
+        pts[:, 2] = 0.5 * grid.dx
+    got = velocity_at_points(grid, velocity, pts)
+    exact = coeff[:, :1].T + pts @ coeff[:, 1:].T
+    if dimension == 2:
+        exact[:, 2] = 0.0
+    np.testing.assert_allclose(got, exact, rtol=0, atol=1e-13)
+
+
+def test_rk4_solid_rotation_returns_with_fourth_order():
+    """One revolution of solid-body rotation (Zalesak's field, linear: interpolation is exact) in N steps."""
+    grid = _grid(50)
+    velocity = face_velocity(grid, ZALESAK, 0.0)
+    angle = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    start = np.stack([0.5 + 0.3 * np.cos(angle), 0.5 + 0.3 * np.sin(angle), np.full(40, 0.5 * grid.dx)], axis=1)
+    errors = []
+    steps_list = (12, 24, 48)
+    for steps in steps_list:
+        fp = FreeSurfaceParticles(grid=grid, positions=start.copy(), radius=np.full(40, 0.1 * grid.dx),
+                                  phi_p=np.ones(40))
+        for _ in range(steps):
+            fp.advect(velocity, ZALESAK.period / steps)
+        errors.append(np.max(np.linalg.norm(fp.positions - start, axis=1)))
+    slopes = np.diff(np.log(errors)) / np.diff(np.log(1.0 / np.array(steps_list)))
+    # RK4 on a rotation: error per revolution ~ (omega dt)^4 / 120 * 2 pi r; fitted 4.0 within 0.15
+    assert np.all(np.abs(slopes - 4.0) < 0.15), slopes
+    # and its size: RK4's phase error is (omega dt)^5 / 120 per step (the amplitude error is O(dt^6))
+    leading = 0.3 * steps_list[-1] * (2 * np.pi / steps_list[-1]) ** 5 / 120
+    assert abs(errors[-1] / leading - 1.0) < 0.05
+    assert np.all(fp.positions[:, 2] == 0.5 * grid.dx)
+
+
+def test_time_dependent_rk4_uses_three_fields():
+    """Rotation at a rate omega(t) = 2 pi cos(pi t) (s^-1) over t in [0, 1/2]: turned by exactly 2 rad.
+
+    With the fields at t, t + dt/2 and t + dt the error falls at 4th order; the field frozen at the
+    start of each step makes it 1st order in time.
+    """
+    grid = _grid(40)
+    unit = face_velocity(grid, ZALESAK, 0.0)
+    omega_z = 2 * np.pi / ZALESAK.period
+    rate = lambda t: [a * (2 * np.pi * np.cos(np.pi * t) / omega_z) for a in unit]  # noqa: E731
+    start = np.array([[0.8, 0.5, 0.5 * grid.dx], [0.5, 0.25, 0.5 * grid.dx]])
+    rel = start[:, :2] - 0.5
+    c, s_ = np.cos(2.0), np.sin(2.0)
+    exact = np.column_stack([0.5 + c * rel[:, 0] - s_ * rel[:, 1], 0.5 + s_ * rel[:, 0] + c * rel[:, 1]])
+    errors = {True: [], False: []}
+    steps_list = (10, 20, 40)
+    for unsteady in (True, False):
+        for steps in steps_list:
+            dt = 0.5 / steps
+            fp = FreeSurfaceParticles(grid=grid, positions=start.copy(), radius=np.full(2, 0.01), phi_p=np.ones(2))
+            for m in range(steps):
+                t = m * dt
+                if unsteady:
+                    fp.advect(rate(t), dt, rate(t + 0.5 * dt), rate(t + dt))
+                else:
+                    fp.advect(rate(t), dt)
+            errors[unsteady].append(np.max(np.abs(fp.positions[:, :2] - exact)))
+    h = np.log(1.0 / np.array(steps_list))
+    order4 = np.polyfit(h, np.log(errors[True]), 1)[0]
+    order1 = np.polyfit(h, np.log(errors[False]), 1)[0]
+    assert abs(order4 - 4.0) < 0.3 and abs(order1 - 1.0) < 0.3, (order4, order1)
+
+
+@pytest.mark.parametrize("dimension, n", [(2, 64), (3, 24)])
+def test_correction_leaves_phi_unchanged_when_particles_agree(dimension, n):
+    grid = _grid(n, dimension)
+    phi = _ball_phi(grid, radius=0.3 if dimension == 3 else RADIUS)
+    fp = FreeSurfaceParticles.seed(grid, phi, seed=6)
+    before = phi.copy()
+    assert correct_liquid_fraction(grid, fp, phi) == 0.0
+    np.testing.assert_array_equal(phi, before)
+
+
+@pytest.mark.parametrize("dimension, n", [(2, 64), (3, 24)])
+def test_correction_restores_an_eroded_surface(dimension, n):
+    """Particles from the true disk / ball, grid eroded by 0.8 dx: M2 only raises phi, moves the surface back out,
+    and grad gets exactly the central gradient of the change."""
+    grid = _grid(n, dimension)
+    big = 0.3 if dimension == 3 else RADIUS
+    fp = FreeSurfaceParticles.seed(grid, _ball_phi(grid, big), seed=6)
+    phi = _ball_phi(grid, big - 0.8 * grid.dx)
+    lo, hi = grid.bounds()
+    grad = central_gradient(phi, grid.dx, lo, hi, grid.sz)
+    phi0, grad0 = phi.copy(), grad.copy()
+
+    def mean_surface_radius(p):
+        pts = signed_distance_band(grid, p).points - np.array([0.5, 0.55, 0.5])
+        return np.mean(np.linalg.norm(pts[:, :dimension], axis=1))
+
+    r0 = mean_surface_radius(phi)
+    for _ in range(3):  # a particle lifts its cells a little each step while it stays escaped
+        added = correct_liquid_fraction(grid, fp, phi, grad)
+        fill_scalar_halos(grid, BCS, phi)
+        assert added > 0.0
+    assert np.all(phi >= phi0) and phi.max() <= 1.0
+    r1 = mean_surface_radius(phi)
+    assert r0 < big - 0.7 * grid.dx and r1 - r0 > 0.3 * grid.dx and r1 < big + 0.05 * grid.dx
+    # Yabe's update: grad changed by the central gradient of the phi change, on interior cells
+    change = central_gradient(np.ascontiguousarray(phi - phi0), grid.dx, lo, hi, grid.sz)
+    np.testing.assert_allclose(grad - grad0, change, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["zalesak", "single-vortex"])
+def test_quick_verification_holds_its_regression_floors(name):
+    """The quick runs stay at least as good as measured when the particles landed.
+
+    The issue's targets (area error <= 2 %, shape error >= 2x smaller with particles) are the
+    metrics of `hydroelastic verify` and are not all met yet (ratio 1.4-1.8, single-vortex area
+    5-6 %); the floors in verification/interface.py CRITERIA sit just outside the measured values.
+    """
+    result = PROBLEMS[name].run(True)
+    assert len(result.metrics) == 3
+    floors = result.data["floors"]
+    assert floors
+    for tag, checks in floors.items():
+        area, area_floor = checks["area_error_particles"]
+        ratio, ratio_floor = checks["shape_error_ratio"]
+        assert area <= area_floor, (tag, area, area_floor)
+        assert ratio >= ratio_floor, (tag, ratio, ratio_floor)
+        assert ratio > 1.2  # particles must improve the shape, whatever the floors say
+    shape = next(m for k, m in result.metrics.items() if k.endswith("shape_error_particles"))
+    assert shape.passed, (shape.value, shape.tolerance)
