@@ -29,7 +29,7 @@ def _outputs(run_dir: Path) -> dict[str, bytes]:
     """The files a user reads: series.csv, the .pvd and every field file."""
     files = {"series.csv": (run_dir / "series.csv").read_bytes(),
              "fluid.pvd": (run_dir / "fields" / "fluid.pvd").read_bytes()}
-    for p in sorted((run_dir / "fields").glob("*.vti")):
+    for p in sorted((run_dir / "fields").glob("*.vt[ip]")):
         files[p.name] = p.read_bytes()
     return files
 
@@ -155,3 +155,21 @@ def test_plot_redraws_the_figures_of_an_unfinished_run(tmp_path, capsys):
         assert (tmp_path / "figures" / name).stat().st_size > 10_000
     assert main(["plot", str(tmp_path / "nowhere")]) == 1
     assert capsys.readouterr().err.strip().startswith("error:")
+
+
+def test_restart_with_free_surface_particles_is_bitwise_and_writes_them(tmp_path):
+    """Particles (positions, radii, random-number state) travel through the checkpoint exactly."""
+    from hydroelastic.io.vtk import read_vtp
+    extra = ["numerics.free_surface_particles=true", "numerics.redistribute_every=5"]
+    straight, stopped = tmp_path / "straight", tmp_path / "stopped"
+    run_case(_case(extra), straight, progress=False)
+    with pytest.raises(Interrupted):
+        run_case(_case(extra), stopped, progress=False, stop_after_steps=33)  # between redistributions
+    run_case(_case(extra), stopped, progress=False, resume=True)
+    a, b = _outputs(straight), _outputs(stopped)
+    assert a == b
+    vtps = sorted((straight / "fields").glob("particles_*.vtp"))
+    assert len(vtps) == len(list((straight / "fields").glob("fluid_*.vti")))
+    points, data = read_vtp(vtps[-1])
+    assert points.shape[0] > 100 and set(data) >= {"radius", "phi_p"}
+    assert b"particles_00000.vtp" in a["fluid.pvd"]

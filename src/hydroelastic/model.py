@@ -39,6 +39,12 @@ class Numerics:
     #: fraction of U / dx (U the largest face speed of u*): the solve is repeated at a tighter
     #: tolerance when the relative residual ``poisson_rtol`` alone did not get there
     divergence_tolerance: float = 1e-8
+    #: one-sided free-surface particles repairing phi_liquid (METHOD.md section 3, M2, M6)
+    free_surface_particles: bool = False
+    particles_per_cell: int | None = None   # default 4 in 2D, 8 in 3D
+    particle_band: int = 3                  # cells on the liquid side of phi = 0.5
+    redistribute_every: int = 10            # steps
+    seed: int = 0                           # random seeding of the particles
 
 
 @dataclass
@@ -73,6 +79,7 @@ class Model:
         self.density = grid.zeros()
         self.viscosity = grid.zeros()
         self.report = StepReport()
+        self.particles = None  # FreeSurfaceParticles once initialise() seeded them
         self._advecting = [[grid.zeros(f) for _ in range(3)] for f in FACES + (CENTRE,)]
 
     # --- set-up ------------------------------------------------------------------------------
@@ -88,6 +95,11 @@ class Model:
         self.phi_liquid_gradient[:] = cip.central_gradient(self.phi_liquid, g.dx, lo, hi, g.sz)
         self.fill_halos()
         self.initial_pressure()
+        if self.numerics.free_surface_particles:
+            from .interface import FreeSurfaceParticles
+            n = self.numerics
+            self.particles = FreeSurfaceParticles.seed(g, self.phi_liquid, band=n.particle_band,
+                                                       per_cell=n.particles_per_cell, seed=n.seed)
 
     def initial_pressure(self) -> None:
         """Start from the pressure (Pa) that balances gravity, so a compressible gas starts at rest too.
@@ -122,6 +134,11 @@ class Model:
             state[name] = getattr(self, name)
         if hasattr(self, "effective_viscosity"):
             state["effective_viscosity"] = self.effective_viscosity
+        if self.particles is not None:
+            import json
+            p = self.particles
+            state["particles"] = {"positions": p.positions, "radius": p.radius, "phi_p": p.phi_p,
+                                  "rng": json.dumps(p.rng.bit_generator.state)}
         return state
 
     def restore_state(self, state: dict) -> None:
@@ -139,6 +156,15 @@ class Model:
             getattr(self, name)[...] = state[name]
         if "effective_viscosity" in state:
             self.effective_viscosity = np.array(state["effective_viscosity"])
+        if "particles" in state:
+            import json
+            if self.particles is None:
+                raise ValueError("the checkpoint holds free-surface particles but the case has them off")
+            saved, p = state["particles"], self.particles
+            p.positions = np.array(saved["positions"]).reshape(-1, 3)
+            p.radius = np.array(saved["radius"]).reshape(-1)
+            p.phi_p = np.array(saved["phi_p"]).reshape(-1)
+            p.rng.bit_generator.state = json.loads(saved["rng"])
 
     def fill_halos(self) -> None:
         """Write every halo (and the prescribed boundary-face velocities) from the boundary conditions."""
@@ -153,8 +179,11 @@ class Model:
         if dt == 0.0:
             return self.report
         self.fill_halos()
+        start_velocity = [vc.copy() for vc in self.velocity] if self.particles is not None else None
         advected = self.advect(dt)                 # 1: CIP on u and phi_liquid (M3)
-        self.update_phases()                       # 2: M1 (particle correction M2 in a later issue)
+        if self.particles is not None:             # 2 and 9: particles in u^n, correction M2
+            self.correct_by_particles(start_velocity, dt)
+        self.update_phases()                       # 2: M1
         self.non_advection(dt)                     # 3: viscosity, LES, gravity -> u*
         info = self.project(dt)                    # 5: M5 and u = u* - dt grad p / rho
         self.update_cip_gradients(advected)        # Yabe: grad += grad(u^{n+1} - u_advected)
@@ -190,6 +219,21 @@ class Model:
         fill_scalar_halos(g, self.bcs, self.phi_liquid, self.phi_liquid_gradient)
         fill_velocity_halos(g, self.bcs, self.velocity, self.time + dt, set_normal=False)
         return [vc.copy() for vc in self.velocity[:g.dimension]]
+
+    def correct_by_particles(self, start_velocity, dt: float) -> float:
+        """Move the free-surface particles (M6) and repair phi_liquid with them (M2); returns the volume added.
+
+        The particles move in the velocity of the start of the step over the same interval as
+        the CIP advection of phi, so both describe the same surface when M2 compares them.
+        """
+        from .interface import correct_liquid_fraction
+        g = self.grid
+        self.particles.advect(start_velocity, dt)
+        added = correct_liquid_fraction(g, self.particles, self.phi_liquid, self.phi_liquid_gradient)
+        fill_scalar_halos(g, self.bcs, self.phi_liquid, self.phi_liquid_gradient)
+        if (self.step_count + 1) % max(self.numerics.redistribute_every, 1) == 0:
+            self.particles.redistribute(self.phi_liquid)
+        return added
 
     def update_phases(self) -> None:
         """Rebuild phi_gas, density and viscosity from the density functions (M1) in every cell."""

@@ -13,7 +13,7 @@ from .io.atomic import atomic_write_text
 from .io.probes import Probe
 from .io.progress import Progress
 from .io.series import SeriesWriter
-from .io.vtk import PvdCollection, write_vti
+from .io.vtk import PvdCollection, write_vti, write_vtp
 
 
 class DivergedError(RuntimeError):
@@ -78,6 +78,13 @@ class Simulation:
         name = f"fields/fluid_{index:05d}.vti"
         write_vti(self.out_dir / name, g.origin, g.dx, g.cells, field_snapshot(self.model), float32=self.float32_fields)
         pvd.add(self.model.time, name.split("/", 1)[1])
+        particles = getattr(self.model, "particles", None)
+        if particles is not None:
+            # free-surface particles as polydata over the fields (part 1 of the same time step)
+            pname = f"fields/particles_{index:05d}.vtp"
+            write_vtp(self.out_dir / pname, particles.positions,
+                      {"radius": particles.radius, "phi_p": particles.phi_p})
+            pvd.add(self.model.time, pname.split("/", 1)[1], part=1)
 
     def _check(self, model, dt: float) -> None:
         """Stop with a message naming step, time, quantity, cell and the case key to change."""

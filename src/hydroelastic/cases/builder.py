@@ -111,7 +111,9 @@ def build_model(case) -> Model:
     n = case.numerics
     numerics = Numerics(les=n.les, smagorinsky=n.smagorinsky, compressible_gas=n.compressible_gas,
                         poisson=n.poisson, poisson_rtol=n.poisson_rtol, poisson_maxiter=n.poisson_maxiter,
-                        divergence_tolerance=n.divergence_tolerance)
+                        divergence_tolerance=n.divergence_tolerance,
+                        free_surface_particles=n.free_surface_particles, particles_per_cell=n.particles_per_cell,
+                        particle_band=n.particle_band, redistribute_every=n.redistribute_every, seed=n.seed)
     model = Model(grid, boundary_conditions(case), gas_props, liquid_props, gravity=case.domain.gravity,
                   numerics=numerics)
     interior = grid.interior()

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 import types
 import typing
@@ -90,14 +91,25 @@ def load_case(source: str | Path, overrides: Iterable[str] = ()) -> Case:
     """Load a built-in case (by name) or a TOML file, apply ``key=value`` overrides and validate."""
     path, label = _resolve(source)
     prefix = f"case file {label}"
+    if path.is_dir():
+        hint = (f"; to continue the run in it use --resume {label}, to rerun it give {path / 'case.toml'}"
+                if (path / "case.toml").is_file() else "; give the path of a .toml file")
+        raise CaseError(f"{prefix}: is a directory, not a case file{hint}")
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except FileNotFoundError:
         raise CaseError(f"{prefix}: file not found") from None
     except IsADirectoryError:
         raise CaseError(f"{prefix}: is a directory, not a case file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CaseError(f"{prefix}: cannot read: {exc}") from None
+    except OSError as exc:
+        raise CaseError(f"{prefix}: cannot read: {exc.strerror or exc}") from None
+    try:
+        text = raw.decode("utf-8-sig")  # a byte-order mark (some Windows editors) is fine
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise CaseError(f"{prefix}: not UTF-8 text: byte 0x{raw[exc.start]:02x} at line {line}, column {column} "
+                        "(a case file is UTF-8 TOML: save it as UTF-8)") from None
     return loads_case(text, label=label, overrides=overrides)
 
 
@@ -108,6 +120,9 @@ def loads_case(text: str, label: str = "<string>", overrides: Iterable[str] = ()
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{prefix}: TOML syntax error: {exc}") from None
+    if not data:
+        raise CaseError(f"{prefix}: the file holds no keys (empty or only comments): a case needs at least name, "
+                        "[domain], [grid], [time] and [[fluids]]; start from 'hydroelastic cases --show dam-break'")
     keys = apply_overrides(data, overrides, prefix=prefix)
     return validate_case(data, label=label, override_keys=keys)
 
@@ -283,6 +298,15 @@ _TYPE_WORDS = {
 }
 
 
+_QUOTED = re.compile(r"'([^']*)'")  # the quoted choices in pydantic's "'a', 'b' or 'c'"
+
+
+def _did_you_mean(value: Any, choices: list[str]) -> str:
+    """' (did you mean 'x'?)' for a string close to one of ``choices``, else ''."""
+    close = _suggest(value, choices) if isinstance(value, str) and choices else []
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
 def _describe(err: dict, info: Any) -> tuple[str, bool]:
     """The message for one pydantic error, and whether the field's unit applies to it."""
     kind, ctx = err.get("type", ""), err.get("ctx") or {}
@@ -295,7 +319,8 @@ def _describe(err: dict, info: Any) -> tuple[str, bool]:
     if kind in _TYPE_WORDS:
         return _TYPE_WORDS[kind], kind.startswith(("float", "finite"))
     if kind == "literal_error":
-        return f"must be {ctx.get('expected', 'one of the allowed values')}", False
+        expected = str(ctx.get("expected", "one of the allowed values"))
+        return f"must be {expected}{_did_you_mean(err.get('input'), _QUOTED.findall(expected))}", False
     if kind == "too_short":
         n = ctx.get("min_length")
         return f"needs at least {n} entr{'y' if n == 1 else 'ies'}", False
@@ -309,7 +334,8 @@ def _describe(err: dict, info: Any) -> tuple[str, bool]:
     if kind == "string_pattern_mismatch":
         return f"may use only letters, digits and _ . - (pattern {ctx.get('pattern')})", False
     if kind == "union_tag_invalid":
-        return f"type must be one of {ctx.get('expected_tags')}", False
+        tags = str(ctx.get("expected_tags"))
+        return f"type must be one of {tags}{_did_you_mean(ctx.get('tag'), _QUOTED.findall(tags))}", False
     if kind == "union_tag_not_found":
         return "needs a 'type' key: one of 'wall', 'inflow', 'outflow', 'periodic'", False
     msg = str(err.get("msg", "invalid value"))
@@ -332,7 +358,17 @@ def _line(prefix: str, key: str, value: Any, message: str, override_keys: set[st
 def format_validation_error(exc: ValidationError, prefix: str, override_keys: set[str] = frozenset()) -> list[str]:
     """One line per problem in a pydantic ValidationError, with keys as the user writes them."""
     lines: list[str] = []
-    for err in exc.errors(include_url=False):
+    errors = exc.errors(include_url=False)
+    meant = set()  # keys that an unknown key is taken for: their 'missing' line would only repeat it
+    for err in errors:
+        if err.get("type") == "extra_forbidden":
+            parts, _, fields_here = _walk(tuple(err.get("loc", ())))
+            close = _suggest(parts[-1], fields_here or ()) if parts else []
+            if close:
+                meant.add(".".join([*parts[:-1], close[0]]))
+    for err in errors:
+        if err.get("type") == "missing" and ".".join(_walk(tuple(err.get("loc", ())))[0]) in meant:
+            continue
         try:
             lines.extend(_format_one(err, prefix, override_keys))
         except Exception:  # never let formatting itself fail
@@ -372,11 +408,11 @@ def _format_one(err: dict, prefix: str, override_keys: set[str]) -> list[str]:
     if with_unit and unit:
         message += f" ({unit})"
     value = err.get("input", NO_VALUE)
-    if kind in ("too_short", "too_long") or isinstance(value, dict):
-        value = NO_VALUE  # a whole list or table is too long to repeat
-    if kind in ("union_tag_invalid",) and isinstance(value, dict):
+    if kind == "union_tag_invalid" and isinstance(value, dict):
         value = value.get("type", NO_VALUE)
         key = f"{key}.type" if key else "type"
+    if kind in ("too_short", "too_long") or isinstance(value, dict):
+        value = NO_VALUE  # a whole list or table is too long to repeat
     elif kind == "union_tag_not_found":
         value = NO_VALUE
     return [_line(prefix, key, value, message, override_keys)]
@@ -384,10 +420,16 @@ def _format_one(err: dict, prefix: str, override_keys: set[str]) -> list[str]:
 
 # ---------------------------------------------------------------------------------------- overrides
 def parse_value(text: str) -> Any:
-    """A --set value: parsed as a TOML value (1e-3, true, [0, 1], "text"), else the plain string."""
+    """A --set value: parsed as a TOML value (1e-3, true, [0, 1], "text"), else the plain string.
+
+    A value that starts like an array or an inline table must parse (ValueError otherwise).
+    """
     try:
         return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except tomllib.TOMLDecodeError as exc:
+        if text.strip().startswith(("[", "{")):
+            reason = str(exc).split(" (at line")[0]
+            raise ValueError(f"'{text.strip()}' is not a valid TOML value ({reason})") from None
         return text.strip()
 
 
@@ -423,7 +465,14 @@ def apply_overrides(data: dict, overrides: Iterable[str], prefix: str = "case") 
         segments = key.split(".")
         if not key or any(not s for s in segments):
             raise CaseError(f"{where}: bad key '{key}' (use dotted keys such as grid.dx)")
-        _set_path(data, segments, parse_value(value_text), where)
+        if not value_text:
+            raise CaseError(f"{where}: no value after '=' (e.g. grid.dx=0.005, numerics.les=false, "
+                            "domain.upper=[1.0, 0.5], name=\"my-case\")")
+        try:
+            value = parse_value(value_text)
+        except ValueError as exc:
+            raise CaseError(f"{where}: {exc}; write arrays as [0.0, 1.0], tables as {{ type = \"wall\" }}") from None
+        _set_path(data, segments, value, where)
         keys.add(key)
     return keys
 

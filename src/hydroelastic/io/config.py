@@ -26,6 +26,8 @@ SHAPE_KEYS = {"box": ("lower", "upper"), "circle": ("center", "radius"), "sphere
 GEOMETRY_KEYS = ("lower", "upper", "center", "radius", "points", "point", "normal")
 DEFAULT_GRAVITY = {2: [0.0, -9.81], 3: [0.0, 0.0, -9.81]}
 CELL_TOLERANCE = 1e-6  # relative distance of length/dx from a whole number
+MIN_CELLS = 2  # cells along each axis at least (line probes and gradients need two)
+MAX_CELLS_LIMIT = 1_000_000_000  # grid.max_cells may be raised up to this, never further
 
 
 class CaseProblems(ValueError):
@@ -100,8 +102,10 @@ class Domain(_Model):
 class Grid(_Model):
     """The uniform Cartesian staggered grid."""
 
-    dx: float = _field(unit="m", doc="cell size, the same along every axis; domain lengths / dx must be whole", gt=0)
-    max_cells: int = _field(50_000_000, unit="1", doc="guard: refuse a grid with more cells than this", gt=0)
+    dx: float = _field(unit="m", doc="cell size, the same along every axis; domain lengths / dx must be whole, "
+                       f"with at least {MIN_CELLS} cells along each axis", gt=0)
+    max_cells: int = _field(50_000_000, unit="1", doc="guard: refuse a grid with more cells than this (about 0.5 kB "
+                            "of memory per cell)", gt=0, le=MAX_CELLS_LIMIT)
 
 
 class Time(_Model):
@@ -141,7 +145,10 @@ class Fluid(_Model):
 
 
 class Region(_Model):
-    """A shape filled with one phase at t = 0; later regions overwrite earlier ones."""
+    """A shape filled with one phase at t = 0; later regions overwrite earlier ones.
+
+    A shape may reach past the domain (the part outside is cut off) but must overlap it.
+    """
 
     phase: Literal["gas", "liquid"] = _field(unit="", doc="the phase that fills the shape")
     shape: Literal["box", "circle", "sphere", "polygon", "half-space"] = _field(unit="", doc="kind of shape")
@@ -191,8 +198,11 @@ class InflowBoundary(_Model):
     @model_validator(mode="after")
     def _check(self) -> InflowBoundary:
         """Exactly one of velocity and table; table times increase."""
-        if (self.velocity is None) == (self.table is None):
+        if self.velocity is None and self.table is None:
             raise CaseProblems([("", NO_VALUE, "an inflow needs either velocity or table (exactly one)")])
+        if self.velocity is not None and self.table is not None:
+            raise CaseProblems([("table", NO_VALUE, "an inflow takes either velocity or table, not both: remove "
+                                                    "table for a constant velocity, or velocity for a table in time")])
         if self.table is not None:
             if not self.table:
                 raise CaseProblems([("table", self.table, "needs at least one row [t, u, v(, w)]")])
@@ -261,6 +271,14 @@ class Numerics(_Model):
     compressible_gas: bool = _field(True, unit="", doc="use the gas sound speed in M5 when one is given")
     threads: int | None = _field(None, unit="1", doc="number of threads; default: all cores", ge=1, le=4096)
     seed: int = _field(0, unit="1", doc="seed of the random generator (particle seeding)", ge=0)
+    free_surface_particles: bool = _field(False, unit="", doc="one-sided free-surface particles repair the "
+                                          "liquid fraction (METHOD.md section 3, M2, M6)")
+    particles_per_cell: int | None = _field(None, unit="1", doc="target particles per band cell; default 4 in "
+                                            "2D, 8 in 3D", ge=1, le=64)
+    particle_band: int = _field(3, unit="cells", doc="width of the particle band on the liquid side of "
+                                "phi = 0.5", ge=1, le=10)
+    redistribute_every: int = _field(10, unit="steps", doc="steps between particle redistributions", ge=1,
+                                     le=100_000)
 
 
 class Probe(_Model):
@@ -318,8 +336,17 @@ def _cell_counts(lengths: list[float], dx: float) -> list[float]:
 
 
 def _whole(n: float) -> bool:
-    """Whether a cell count is a whole number >= 1 within CELL_TOLERANCE."""
-    return math.isfinite(n) and round(n) >= 1 and abs(n - round(n)) <= CELL_TOLERANCE * max(n, 1.0)
+    """Whether a cell count is a whole number >= MIN_CELLS within CELL_TOLERANCE."""
+    return math.isfinite(n) and round(n) >= MIN_CELLS and abs(n - round(n)) <= CELL_TOLERANCE * max(n, 1.0)
+
+
+def _count_text(n: float) -> str:
+    """A (possibly huge or fractional) cell count as short text: 7200000000, 57.15, 1.2e+30."""
+    if math.isinf(n):
+        return "more than 1e+308"
+    if math.isnan(n) or n >= 1e15:
+        return f"{n:.3g}"
+    return str(int(round(n))) if abs(n - round(n)) <= CELL_TOLERANCE * max(n, 1.0) else _fmt(n)
 
 
 def suggest_dx(lengths: list[float], dx: float, tries: int = 20000) -> float | None:
@@ -327,10 +354,10 @@ def suggest_dx(lengths: list[float], dx: float, tries: int = 20000) -> float | N
     n0 = lengths[0] / dx
     if not math.isfinite(n0) or n0 > 1e9:
         return None
-    base = max(1, int(n0))
+    base = max(MIN_CELLS, int(n0))
     for step in range(tries):
         for n in (base + step, base - step + 1) if step else (base, base + 1):
-            if n >= 1:
+            if n >= MIN_CELLS:
                 d = lengths[0] / n
                 if all(_whole(c) for c in _cell_counts(lengths, d)):
                     return d
@@ -394,23 +421,33 @@ class Case(_Model):
         return {f.phase: f for f in self.fluids}
 
     def _grid_problems(self) -> list[tuple[str, Any, str]]:
-        """Whole cell counts, within max_cells."""
-        lengths, dx = self.domain.lengths, self.grid.dx
+        """At least 2 cells along each axis (MIN_CELLS), at most grid.max_cells in all, whole cell counts."""
+        lengths, dx, limit = self.domain.lengths, self.grid.dx, self.grid.max_cells
         counts = _cell_counts(lengths, dx)
-        if all(_whole(c) for c in counts):
-            total = math.prod(int(round(c)) for c in counts)
-            if total > self.grid.max_cells:
-                return [("grid.dx", dx, f"gives {total} cells, more than grid.max_cells = {self.grid.max_cells}")]
-            return []
         text = ", ".join(_fmt(v) for v in lengths)
-        ratio = ", ".join(_fmt(c) for c in counts)
-        hint = suggest_dx(lengths, dx)
-        if hint is not None:
+
+        def tip() -> str:
+            hint = suggest_dx(lengths, dx)
+            if hint is None:
+                return "no nearby dx divides them all: adjust domain.upper"
             shape = " x ".join(str(int(round(c))) for c in _cell_counts(lengths, hint))
-            tip = f"try dx = {hint:.10g} ({shape} cells)"
-        else:
-            tip = "no nearby dx divides them all: adjust domain.upper"
-        return [("grid.dx", dx, f"domain lengths {text} m are not whole multiples of dx ({ratio} cells); {tip}")]
+            return f"try dx = {hint:.10g} ({shape} cells)"
+
+        if min(counts) < MIN_CELLS * (1 - CELL_TOLERANCE):
+            what = "larger than the domain" if min(counts) < 1 else "too large"
+            return [("grid.dx", dx, f"{what} (lengths {text} m): a grid needs at least {MIN_CELLS} cells along "
+                                    f"each axis, dx <= {_fmt(min(lengths) / MIN_CELLS)} m; {tip()}")]
+        total = math.prod(counts)
+        if total > limit * (1 + CELL_TOLERANCE):
+            shape = " x ".join(_count_text(c) for c in counts)
+            room = (f", or raise grid.max_cells (at most {MAX_CELLS_LIMIT}) if the memory allows"
+                    if limit < MAX_CELLS_LIMIT else "")
+            return [("grid.dx", dx, f"gives {_count_text(total)} cells, more than grid.max_cells = {limit} "
+                                    f"(too many cells: {shape}); use a larger dx{room}")]
+        if all(_whole(c) for c in counts):
+            return []
+        ratio = ", ".join(_fmt(c) for c in counts)
+        return [("grid.dx", dx, f"domain lengths {text} m are not whole multiples of dx ({ratio} cells); {tip()}")]
 
     def _fluid_problems(self) -> list[tuple[str, Any, str]]:
         """At most one fluid per phase, unique names."""
@@ -425,7 +462,7 @@ class Case(_Model):
         return problems
 
     def _region_problems(self) -> list[tuple[str, Any, str]]:
-        """Region vectors match the dimension; shapes fit the dimension; the phase is defined."""
+        """Vectors and shapes fit the dimension; the phase is defined; the region overlaps the domain."""
         d, problems, phases = self.domain.dimension, [], {f.phase for f in self.fluids}
         for i, r in enumerate(self.regions):
             at = f"regions.{i}"
@@ -451,7 +488,39 @@ class Case(_Model):
                 problems.append((f"{at}.upper", r.upper, "each coordinate must exceed lower's"))
             if r.normal is not None and not any(c != 0 for c in r.normal):
                 problems.append((f"{at}.normal", r.normal, "the normal must not be zero"))
+            elif not any(key.startswith(at + ".") for key, _, _ in problems):
+                outside = self._region_outside(r)
+                if outside:
+                    problems.append((at, NO_VALUE, outside))
         return problems
+
+    def _region_outside(self, r: Region) -> str:
+        """Why a (well-formed) region fills no part of the domain, or '' when it overlaps it."""
+        lo, hi, d = self.domain.lower, self.domain.upper, self.domain.dimension
+        box = ", ".join(f"{AXES[k]} in [{_fmt(a)}, {_fmt(b)}]" for k, (a, b) in enumerate(zip(lo, hi)))
+        if r.shape == "half-space":
+            corners = [[(hi if (m >> k) & 1 else lo)[k] for k in range(d)] for m in range(2 ** d)]
+            if min(sum((c[k] - r.point[k]) * r.normal[k] for k in range(d)) for c in corners) < 0:
+                return ""
+            return (f"the half-space (point = {[*r.point]}, normal = {[*r.normal]}) fills no part of the domain "
+                    f"({box} m): it fills where (x - point).normal < 0; flip the normal or move the point")
+        if r.shape == "box":
+            low, high, where = r.lower, r.upper, f"lower = {[*r.lower]}, upper = {[*r.upper]}"
+        elif r.shape in ("circle", "sphere"):
+            nearest = [min(max(c, a), b) for c, a, b in zip(r.center, lo, hi)]
+            if math.dist(nearest, r.center) < r.radius:
+                return ""
+            low = high = []
+            where = f"center = {[*r.center]}, radius = {_fmt(r.radius)}"
+        else:
+            low = [min(p[k] for p in r.points) for k in range(2)]
+            high = [max(p[k] for p in r.points) for k in range(2)]
+            where = "points spanning " + ", ".join(f"{AXES[k]} in [{_fmt(a)}, {_fmt(b)}]"
+                                                   for k, (a, b) in enumerate(zip(low, high)))
+        if low and all(min(b, bh) > max(a, al) for a, b, al, bh in zip(lo, hi, low, high)):
+            return ""
+        return (f"the {r.shape} ({where}) lies outside the domain ({box} m): a region must overlap the domain "
+                "(the part outside is cut off)")
 
     def _boundary_problems(self) -> list[tuple[str, Any, str]]:
         """z faces only in 3D, periodic on both sides, vector lengths, tangential wall velocity."""
