@@ -77,7 +77,7 @@ class Probe:
         if q == "speed":
             return float(np.sqrt(sum(sample(g, model.velocity[c], FACES[c], pt) ** 2 for c in range(g.dimension))))
         if q in LINE_QUANTITIES:
-            axis = 0 if q == "liquid_front" else 1
+            axis = 0 if q == "liquid_front" else g.dimension - 1  # height: up the last axis (y in 2D, z in 3D)
             i, j, k = g.cell_index(pt)
             sl = [i, j, k]
             sl[axis] = g.interior()[axis]
