@@ -1,0 +1,293 @@
+"""The SPH solid (METHOD.md section 4, M7-M11): kernel, neighbours, conservation, strain, plasticity, verification."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from hydroelastic.solid import (FailureCriterion, Material, ParticleSet, SPHSolid, annulus, box,
+                                brute_force_neighbours, circle, corrected_gradient, kernel, kernel_derivative,
+                                kernel_gradient, neighbour_list, polygon, radial_return, ring_gauges, small_strain,
+                                sphere, von_mises)
+from hydroelastic.solid.kernels import _dwdr, _w
+from hydroelastic.verification import PROBLEMS
+
+RUBBER = Material(1000.0, 2.0e6, 0.3975)
+
+
+def _rotation(d, angle=0.7):
+    c, s = math.cos(angle), math.sin(angle)
+    if d == 2:
+        return np.array([[c, -s], [s, c]])
+    axis = np.array([1.0, 2.0, -0.5]) / np.linalg.norm([1.0, 2.0, -0.5])
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + s * k + (1 - c) * k @ k  # Rodrigues
+
+
+# --- kernel ------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_kernel_integrates_to_one(dim):
+    # midpoint quadrature of a C2 function on a fine lattice: error ~ (dx / h)^2 / 24 * smoothness, < 1e-4
+    h = 1.0
+    dx = h / (40 if dim == 2 else 16)
+    axis = np.arange(-2 * h + dx / 2, 2 * h, dx)
+    grid = np.stack(np.meshgrid(*[axis] * dim, indexing="ij"), axis=-1).reshape(-1, dim)
+    r = np.linalg.norm(grid, axis=1)
+    assert abs(np.sum(kernel(r, h, dim)) * dx ** dim - 1.0) < 1e-4
+    # first moment of grad W is -I (integration by parts): the gradient is normalised with W
+    moment = -np.einsum("ni,nj->ij", grid, kernel_gradient(grid, h)) * dx ** dim
+    assert np.allclose(moment, np.eye(dim), atol=1e-3)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_kernel_gradient_antisymmetric_and_consistent(dim):
+    rng = np.random.default_rng(dim)
+    dx = rng.uniform(-2.2, 2.2, (200, dim))
+    g = kernel_gradient(dx, 1.1)
+    assert np.array_equal(g, -kernel_gradient(-dx, 1.1))  # exact: grad_a W_ab = -grad_b W_ba
+    r = np.linalg.norm(dx, axis=1)
+    # the compiled per-particle kernels agree with the NumPy ones to round-off
+    assert np.allclose([_w(x, 1.1, dim) for x in r], kernel(r, 1.1, dim), rtol=1e-13, atol=1e-15)
+    assert np.allclose([_dwdr(x, 1.1, dim) for x in r], kernel_derivative(r, 1.1, dim), rtol=1e-13, atol=1e-15)
+    # dW/dr is the derivative of W (central difference, error ~ eps^2 ~ 1e-10); zero at and past 2h
+    eps = 1e-5
+    fd = (kernel(r + eps, 1.1, dim) - kernel(r - eps, 1.1, dim)) / (2 * eps)
+    assert np.allclose(fd, kernel_derivative(r, 1.1, dim), atol=1e-8)
+    assert kernel(2.2, 1.1, dim) == 0.0 and kernel_derivative(2.2, 1.1, dim) == 0.0
+
+
+# --- neighbours ----------------------------------------------------------------------------------
+
+@settings(max_examples=40, deadline=None)
+@given(dim=st.sampled_from([2, 3]), n=st.integers(1, 200), radius=st.floats(0.02, 0.6), seed=st.integers(0, 10 ** 6),
+       clustered=st.booleans())
+def test_neighbour_list_equals_brute_force(dim, n, radius, seed, clustered):
+    rng = np.random.default_rng(seed)
+    x = rng.random((n, dim))
+    if clustered:  # duplicates and a far outlier stress the cell grid (coincident points, sparse box)
+        x[: n // 3] = x[0]
+        x[-1] = 50.0
+    offsets, indices = neighbour_list(x, radius)
+    found = [set(indices[offsets[a]:offsets[a + 1]].tolist()) for a in range(n)]
+    assert found == brute_force_neighbours(x, radius)
+    assert all(len(set(indices[offsets[a]:offsets[a + 1]])) == offsets[a + 1] - offsets[a] for a in range(n))
+
+
+# --- shapes ----------------------------------------------------------------------------------------
+
+def test_shapes_volumes():
+    pos, vol = box([0, 0], [0.3, 0.1], 0.01)
+    assert len(pos) == 300 and math.isclose(vol.sum(), 0.03, rel_tol=1e-12)
+    pos, vol = annulus([0, 0], 0.09, 0.11, 0.005)
+    assert math.isclose(vol.sum(), math.pi * (0.11 ** 2 - 0.09 ** 2), rel_tol=1e-12)
+    r = np.linalg.norm(pos, axis=1)
+    assert r.min() > 0.09 and r.max() < 0.11
+    pos, vol = circle([0, 0], 0.1, 0.01)
+    assert math.isclose(vol.sum(), math.pi * 0.01, rel_tol=1e-12)
+    pos, vol = sphere([0, 0, 0], 0.1, 0.01)
+    assert abs(vol.sum() / (4 / 3 * math.pi * 1e-3) - 1) < 0.02  # lattice cut: the surface to half a spacing
+    pos, vol = polygon([[0, 0], [1, 0], [0, 1]], 0.01)
+    assert abs(vol.sum() / 0.5 - 1) < 0.02
+
+
+# --- conservation ----------------------------------------------------------------------------------
+
+def _random_block(dim, seed, **options):
+    rng = np.random.default_rng(seed)
+    dx = 0.01
+    pos, vol = box([0] * dim, [0.06] * dim if dim == 3 else [0.1, 0.05], dx)
+    pos = pos + rng.uniform(-0.1, 0.1, pos.shape) * dx  # an irregular arrangement: no symmetry to help
+    p = ParticleSet.from_positions(pos, vol * rng.uniform(0.9, 1.1, len(vol)), RUBBER.density, dx)
+    p.velocities[:] = rng.normal(0.0, 0.5, pos.shape)
+    return SPHSolid(p, RUBBER, **options)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("artificial_stress", [0.0, 0.3])
+def test_linear_momentum_conserved(dim, artificial_stress):
+    solid = _random_block(dim, 3, artificial_stress=artificial_stress)
+    p = solid.particles
+    start = p.momentum()
+    scale = float(np.sum(p.mass * np.linalg.norm(p.velocities, axis=1)))
+    for _ in range(50):
+        solid.step(solid.stable_dt())
+    # the pair forces are equal and opposite (stress, viscosity, artificial stress, hourglass): only
+    # round-off in the pair sums remains, ~1e-16 per step relative to the momentum scale
+    assert np.max(np.abs(p.momentum() - start)) < 1e-12 * scale
+    force_scale = float(np.sum(p.mass * np.linalg.norm(solid.acceleration, axis=1)))
+    assert np.max(np.abs(solid.pair_force_sum())) < 1e-12 * force_scale
+    assert np.max(np.abs(p.velocities - p.velocities.mean(0))) > 0.0  # it did move
+
+
+def test_elastic_energy_nearly_conserved_without_dissipation():
+    # no viscosity, no artificial stress, no hourglass penalty (whose energy is not counted): the
+    # kick-drift-kick scheme keeps kinetic + strain energy to O(dt^2); measured 5e-4 over 400 steps, bound 2e-3
+    solid = _random_block(2, 5, alpha=0.0, beta=0.0, artificial_stress=0.0, hourglass=0.0)
+    p = solid.particles
+    p.velocities[:] = 0.05 * np.sin(40.0 * p.positions[:, ::-1])
+    solid.initialise()
+    e0 = p.kinetic_energy() + solid.strain_energy()
+    peak_strain, worst = 0.0, 0.0
+    for _ in range(400):
+        solid.step(solid.stable_dt())
+        peak_strain = max(peak_strain, solid.strain_energy())
+        worst = max(worst, abs(p.kinetic_energy() + solid.strain_energy() - e0))
+    assert peak_strain > 0.1 * e0  # energy did move into strain and back
+    assert worst < 2e-3 * e0
+
+
+def test_body_force_and_loads_accelerate_the_centre_of_mass():
+    # internal forces cancel in pairs, so the centre of mass sees exactly g + sum F_ext / M
+    solid = _random_block(2, 4, gravity=[0.0, -9.81])
+    p = solid.particles
+    p.external_force[:5] = [3.0, 1.0]
+    momentum0 = p.momentum()
+    dt = solid.stable_dt()
+    for _ in range(30):
+        solid.step(dt)
+    expected = momentum0 + 30 * dt * (p.mass.sum() * np.array([0.0, -9.81]) + 5 * np.array([3.0, 1.0]))
+    assert np.allclose(p.momentum(), expected, rtol=1e-10, atol=1e-12 * np.sum(p.mass))
+
+
+def test_failed_particles_release_stress():
+    m = Material(7850.0, 200e9, 0.3, yield_stress=250e6, hardening_modulus=1e9,
+                 failure=FailureCriterion("plastic-strain", 0.01))
+    pos, vol = box([0, 0], [0.05, 0.05], 0.005)
+    p = ParticleSet.from_positions(pos, vol, m.density, 0.005)
+    p.velocities[:] = pos @ np.array([[0.5, 0.0], [0.0, 0.5]]).T  # expanding: tension everywhere
+    p.plastic_strain[:10] = 0.02
+    solid = SPHSolid(p, m)
+    solid.step(solid.stable_dt())
+    assert p.failed[:10].all() and not p.failed[10:].any()
+    assert np.all(p.deviatoric_stress[:10] == 0.0) and np.all(solid.pressure[:10] >= 0.0)  # no tension left
+    assert np.all(solid.pressure[10:] < 0.0)  # the intact ones are in tension
+
+
+# --- gradients and strain --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_corrected_gradient_exact_for_linear_fields(dim):
+    pos, vol = box([0] * dim, [0.05] * dim, 0.01) if dim == 3 else annulus([0, 0], 0.05, 0.08, 0.01)
+    A = np.arange(1.0, 1.0 + dim * dim).reshape(dim, dim) / 7.0
+    nbrs = neighbour_list(pos, 2.6 * 0.01)
+    grad, _ = corrected_gradient(pos, pos @ A.T + 3.0, vol, nbrs, 1.3 * 0.01)
+    # exact at every particle, free surfaces included (round-off only)
+    assert np.max(np.abs(grad - A)) < 1e-10
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_rigid_motion_gives_zero_strain(dim):
+    pos, vol = annulus([0, 0], 0.09, 0.11, 0.005) if dim == 2 else sphere([0, 0, 0], 0.05, 0.01)
+    p = ParticleSet.from_positions(pos, vol, 1000.0, 0.005 if dim == 2 else 0.01)
+    p.positions = pos @ _rotation(dim, 2.3).T + 0.37  # a large rotation and a translation
+    eps = small_strain(p, 1.3 * p.spacing)
+    assert np.max(np.abs(eps)) < 1e-6  # the issue's bound; round-off is ~1e-14
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_uniform_strain_patch_is_exact(dim):
+    pos, vol = box([0] * dim, [0.05] * dim, 0.005)
+    E = np.array([[2e-3, 5e-4, -1e-4], [5e-4, -1e-3, 3e-4], [-1e-4, 3e-4, 4e-4]])[:dim, :dim]
+    p = ParticleSet.from_positions(pos, vol, 1000.0, 0.005)
+    p.positions = pos @ (_rotation(dim) @ (np.eye(dim) + E)).T  # stretch, then rotate the body
+    eps = small_strain(p, 1.3 * 0.005)
+    # affine motion: the corrected F is exact, its polar decomposition returns U = I + E to round-off
+    assert np.max(np.abs(eps - E)) < 1e-10
+
+
+def test_ring_hoop_gauges_read_uniform_expansion():
+    pos, vol = annulus([0, 0], 0.095, 0.105, 0.0025)
+    p = ParticleSet.from_positions(pos, vol, 1000.0, 0.0025)
+    gauges = ring_gauges(p, [0, 0], 0.095, 12)
+    p.positions = 1.003 * pos @ _rotation(2, 1.1).T  # expand by 0.3 %, then rotate the ring
+    reading = gauges.read(small_strain(p, 1.3 * 0.0025))
+    assert np.allclose(reading, 0.003, atol=1e-10)  # affine: exact hoop strain at every gauge
+
+
+def test_solid_velocity_gradient_and_stress_rate_of_a_uniform_stretch():
+    # a uniform stretching velocity field: every particle, surface included, gets the same strain rate
+    pos, vol = box([0, 0], [0.1, 0.05], 0.005)
+    p = ParticleSet.from_positions(pos, vol, RUBBER.density, 0.005)
+    rate = np.array([[1e-2, 0.0], [0.0, -4e-3]])
+    p.velocities[:] = pos @ rate.T
+    solid = SPHSolid(p, RUBBER, artificial_stress=0.0)
+    solid.initialise()
+    assert np.max(np.abs(solid.velocity_gradient - rate)) < 1e-10
+    dt = 1e-6
+    solid._rates()
+    solid._update_stress(dt)
+    G = RUBBER.shear_modulus
+    expected = 2 * G * dt * (rate - np.trace(rate) / 3 * np.eye(2))  # M10 with no spin
+    assert np.max(np.abs(p.deviatoric_stress - expected)) < 1e-9 * np.max(np.abs(expected)) + 1e-12
+
+
+# --- plasticity ------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_radial_return_lands_on_yield_surface(dim):
+    m = Material(7850.0, 200e9, 0.3, yield_stress=250e6, hardening_modulus=20e9)
+    rng = np.random.default_rng(7)
+    S = rng.normal(0.0, 300e6, (500, dim, dim))
+    S = 0.5 * (S + np.swapaxes(S, 1, 2))
+    if dim == 3:
+        S -= np.trace(S, axis1=1, axis2=2)[:, None, None] / 3 * np.eye(3)
+    eps_p = rng.uniform(0.0, 0.01, 500)
+    q_trial, eps0, S0 = von_mises(S), eps_p.copy(), S.copy()
+    radial_return(S, eps_p, m)
+    yielding = q_trial > m.yield_stress + m.hardening_modulus * eps0
+    assert 50 < yielding.sum() < 500
+    # on the grown yield surface to round-off; the increment is the consistency condition's
+    surface = m.yield_stress + m.hardening_modulus * eps_p
+    assert np.allclose(von_mises(S)[yielding], surface[yielding], rtol=1e-12)
+    assert np.allclose((eps_p - eps0)[yielding], (q_trial - m.yield_stress - m.hardening_modulus * eps0)[yielding]
+                       / (3 * m.shear_modulus + m.hardening_modulus), rtol=1e-12)
+    # radial: the direction is kept; elastic states are untouched
+    ratio = S[yielding] / S0[yielding]
+    assert np.allclose(ratio, ratio[:, :1, :1], rtol=1e-10)
+    assert np.array_equal(S[~yielding], S0[~yielding]) and np.array_equal(eps_p[~yielding], eps0[~yielding])
+
+
+# --- time step ---------------------------------------------------------------------------------------
+
+def test_stable_dt_scales_with_h_over_c():
+    def dt(spacing, E):
+        pos, vol = box([0, 0], [0.1, 0.05], spacing)
+        return SPHSolid(ParticleSet.from_positions(pos, vol, 1000.0, spacing), Material(1000.0, E, 0.3)).stable_dt()
+
+    base = dt(0.005, 2e6)
+    assert math.isclose(dt(0.0025, 2e6), base / 2, rel_tol=1e-12)   # h halves
+    assert math.isclose(dt(0.005, 8e6), base / 2, rel_tol=1e-12)    # c doubles
+    m = Material(1000.0, 2e6, 0.3)
+    assert math.isclose(base, 0.5 * 1.3 * 0.005 / m.wave_speed, rel_tol=1e-12)  # the default cfl 0.5
+
+
+def test_advance_covers_dt_in_stable_substeps():
+    solid = _random_block(2, 1)
+    stable = solid.stable_dt()
+    substeps = solid.advance(7.3 * stable)
+    assert substeps == 8 and math.isclose(solid.time, 7.3 * stable, rel_tol=1e-14)
+
+
+def test_clamped_particles_stay_put():
+    solid = _random_block(2, 2)
+    p = solid.particles
+    p.clamp(p.positions[:, 0] < 0.02)
+    x0 = p.positions[p.clamped].copy()
+    for _ in range(20):
+        solid.step(solid.stable_dt())
+    assert np.array_equal(p.positions[p.clamped], x0)
+
+
+# --- verification (quick) ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["oscillating-plate", "ring-vibration", "plastic-bar"])
+def test_quick_verification(name):
+    # each metric's tolerance is the issue's, stated with its reason where the problem is defined
+    result = PROBLEMS[name].run(True)
+    assert result.metrics
+    failed = {k: (m.value, m.reference, m.tolerance) for k, m in result.metrics.items() if not m.passed}
+    assert not failed, f"{name}: {failed}; notes: {result.notes}"
