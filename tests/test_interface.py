@@ -1,6 +1,7 @@
 """Free-surface particles (METHOD.md section 3, M6) and the correction of phi (M2): properties and verification."""
 import numpy as np
 import pytest
+from conftest import quick_result
 
 from hydroelastic.fluid.cip import central_gradient, cip_advect
 from hydroelastic.grid.boundary import BoundaryConditions, fill_scalar_halos
@@ -259,7 +260,7 @@ def test_quick_verification_holds_its_regression_floors(name):
     metrics of `hydroelastic verify` and are not all met yet (ratio 1.4-1.8, single-vortex area
     5-6 %); the floors in verification/interface.py CRITERIA sit just outside the measured values.
     """
-    result = PROBLEMS[name].run(True)
+    result = quick_result(name)
     assert len(result.metrics) == 3
     floors = result.data["floors"]
     assert floors

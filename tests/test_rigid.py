@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import quick_result
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
@@ -464,7 +465,7 @@ def test_deformation_remainder_carries_no_net_translation_or_moment():
 
 @pytest.mark.parametrize("name", ["rigid-body", "rigid-frame"])
 def test_quick_rigid_verification_passes(name, tmp_path):
-    result = PROBLEMS[name].run(True)
+    result = quick_result(name)
     assert len(result.metrics) >= 9
     failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed}
     assert not failed, f"{name}: {failed}"

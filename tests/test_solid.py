@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import quick_result
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -287,7 +288,7 @@ def test_clamped_particles_stay_put():
 @pytest.mark.parametrize("name", ["oscillating-plate", "ring-vibration", "plastic-bar"])
 def test_quick_verification(name):
     # each metric's tolerance is the issue's, stated with its reason where the problem is defined
-    result = PROBLEMS[name].run(True)
+    result = quick_result(name)
     assert result.metrics
     failed = {k: (m.value, m.reference, m.tolerance) for k, m in result.metrics.items() if not m.passed}
     assert not failed, f"{name}: {failed}; notes: {result.notes}"

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from conftest import quick_result
 
 from hydroelastic.verification import PROBLEMS
 
@@ -27,7 +28,7 @@ NOT_YET = {
                                   if n in NOT_YET else n for n in NAMES])
 def test_quick_verification_passes(name, tmp_path):
     problem = PROBLEMS[name]
-    result = problem.run(True)
+    result = quick_result(name)
     assert result.metrics, f"{name} measured nothing"
     for key, metric in result.metrics.items():
         assert math.isfinite(metric.value), f"{name}: {key} is not finite"

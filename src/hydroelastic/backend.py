@@ -28,6 +28,12 @@ FASTMATH = os.environ.get("HYDROELASTIC_FASTMATH", "0") in ("1", "true", "yes")
 
 prange = numba.prange
 
+#: Runs on fewer cells than this use one thread unless ``numerics.threads`` says otherwise. Measured
+#: on 2 vCPUs (benchmarks/README.md): a 400 x 300 step takes 0.145 s on one thread and 0.245 s on
+#: two (the multigrid launches hundreds of short parallel loops per solve), while 128^3 takes
+#: 3.8 s on one and 2.6 s on two.
+SERIAL_BELOW_CELLS = 250_000
+
 
 def cell_kernel(fn):
     """Compile a per-cell / per-particle function (scalars and arrays in, scalars out)."""

@@ -281,9 +281,13 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out_dir / "case.toml", dump_case(case))
+    from .backend import SERIAL_BELOW_CELLS, set_threads
+    nx, ny, nz = case.cells
     if case.numerics.threads is not None:
-        from .backend import set_threads
         set_threads(case.numerics.threads)
+    elif nx * ny * nz < SERIAL_BELOW_CELLS:
+        # small grids: waking threads for each of the solver's many short loops costs more than it saves
+        set_threads(1)
     model = build_model(case)
     t = case.time
     fields_interval = case.output.fields_interval

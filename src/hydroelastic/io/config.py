@@ -269,7 +269,9 @@ class Numerics(_Model):
     les: bool = _field(True, unit="", doc="Smagorinsky LES sub-grid viscosity")
     smagorinsky: float = _field(0.15, unit="1", doc="Smagorinsky constant C_s", ge=0, le=0.5)
     compressible_gas: bool = _field(True, unit="", doc="use the gas sound speed in M5 when one is given")
-    threads: int | None = _field(None, unit="1", doc="number of threads; default: all cores", ge=1, le=4096)
+    threads: int | None = _field(None, unit="1", doc="number of threads; default: all cores, or 1 below "
+                                  "250000 cells (faster there: thread wake-ups cost more than they save)",
+                                  ge=1, le=4096)
     seed: int = _field(0, unit="1", doc="seed of the random generator (particle seeding)", ge=0)
     free_surface_particles: bool = _field(False, unit="", doc="one-sided free-surface particles repair the "
                                           "liquid fraction (METHOD.md section 3, M2, M6)")
