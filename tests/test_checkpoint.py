@@ -173,3 +173,51 @@ def test_restart_with_free_surface_particles_is_bitwise_and_writes_them(tmp_path
     points, data = read_vtp(vtps[-1])
     assert points.shape[0] > 100 and set(data) >= {"radius", "phi_p"}
     assert b"particles_00000.vtp" in a["fluid.pvd"]
+
+
+def test_sigkill_at_random_moments_always_resumes_exactly(tmp_path):
+    """20 SIGKILLs at random moments, each followed by --resume (or a fresh start when no checkpoint
+    exists yet), in chains that run to the end: every file a kill leaves parses (temporary files are
+    ignored), and each chain's result equals the run that was never stopped, bit for bit."""
+    import random
+    import xml.etree.ElementTree as ET
+
+    from hydroelastic.io.series import read_series
+    from hydroelastic.io.vtk import read_vti
+
+    rng = random.Random(1234)
+    run_dir, reference = tmp_path / "run", tmp_path / "reference"
+    longer = ["grid.dx=0.0028575", "time.end=0.15"]  # ~500 steps of 120 x 60: the kills land in the run
+    run_case(_case(longer), reference, progress=False)
+    sets = []
+    for o in OVERRIDES + longer + ["output.checkpoint_steps=7"]:
+        sets += ["--set", o]
+    fresh = [sys.executable, "-m", "hydroelastic", "run", "dam-break", "--out", str(run_dir), "--quiet"] + sets
+    resume = [sys.executable, "-m", "hydroelastic", "run", "--resume", str(run_dir), "--quiet"]
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    import shutil
+    kills, chains = 0, 0
+    while kills < 20:  # chains of kill + resume until the run completes; 20 kills over all chains
+        chains += 1
+        shutil.rmtree(run_dir, ignore_errors=True)
+        while True:
+            cmd = resume if latest_checkpoint(run_dir) is not None else fresh
+            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+            try:
+                proc.wait(timeout=rng.uniform(0.5, 3.0))
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+                kills += 1
+            else:
+                assert proc.returncode == 0, proc.stderr.read().decode()
+                break
+            # what a kill leaves: complete files, or temporary ones that resume ignores
+            if (run_dir / "series.csv").exists():
+                read_series(run_dir / "series.csv")
+            if (run_dir / "fields" / "fluid.pvd").exists():
+                ET.parse(run_dir / "fields" / "fluid.pvd")
+            for vti in (run_dir / "fields").glob("*.vti") if (run_dir / "fields").exists() else []:
+                read_vti(vti)
+        assert _outputs(reference) == _outputs(run_dir), f"chain {chains} differs after its kills"
+    assert kills >= 20
