@@ -1,0 +1,85 @@
+"""Verification of the free-surface flow: the 2D dam break against Martin & Moyce (1952)."""
+from __future__ import annotations
+
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .base import Metric, VerificationResult, register
+
+A = 0.05715          # m, column width a (Martin & Moyce's 2.25 in column, height 2a)
+G = 9.81             # m/s^2
+TIMES = (1.5, 2.0, 2.5, 3.0)   # T = t sqrt(2 g / a) where the issue compares the front
+# the issue's band: the experiment's gate lags, converged interFoam runs are 9-15 % ahead
+LOW, HIGH = -0.05, 0.15
+VOLUME_TOL = 0.005   # relative liquid-volume change up to T = 6
+
+
+def _reference() -> np.ndarray:
+    """(T, Z) rows of Martin & Moyce (1952) Fig. 3, n^2 = 2, a = 2.25 in (digitised, 2-3 % error)."""
+    text = resources.files("hydroelastic.data").joinpath("martin_moyce_a2.25in.csv").read_text()
+    rows = [ln.split(",") for ln in text.splitlines() if ln and not ln.startswith("#")][1:]
+    return np.array([[float(a), float(b)] for a, b in rows])
+
+
+def _run(cells_across: int, t_end: float, particles: bool) -> dict[str, np.ndarray]:
+    from ..io.case_loader import load_case
+    from ..io.series import read_series
+    from ..simulation import run_case
+
+    overrides = [f"grid.dx={float(A / cells_across)!r}", f"time.end={float(t_end)!r}", "output.interval=0.002",
+                 "output.fields_interval=0", "output.figures=false",
+                 f"numerics.free_surface_particles={'true' if particles else 'false'}"]
+    case = load_case("dam-break", overrides)
+    with tempfile.TemporaryDirectory() as tmp:
+        run_case(case, Path(tmp), progress=False)
+        return read_series(Path(tmp) / "series.csv")
+
+
+def plot_dam_break(result: VerificationResult, path: str) -> None:
+    """Front Z = x/a against T = t sqrt(2g/a), with Martin & Moyce's points and the issue's band."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    ref = result.data["reference"]
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    ax.plot(ref[:, 0], ref[:, 1], "ko", mfc="none", label="Martin & Moyce 1952 (a = 2.25 in)")
+    t = np.linspace(ref[0, 0], 3.5, 50)
+    zr = np.interp(t, ref[:, 0], ref[:, 1])
+    ax.fill_between(t, zr * (1 + LOW), zr * (1 + HIGH), color="0.85", label="-5 % / +15 % band")
+    for run in result.data["runs"]:
+        ax.plot(run["T"], run["Z"], "-", label=run["label"])
+    ax.set_xlim(0, 3.6); ax.set_ylim(1, 5)
+    ax.set_xlabel("T = t sqrt(2 g / a)"); ax.set_ylabel("Z = x_front / a")
+    ax.grid(alpha=0.3); ax.legend(fontsize=8)
+    ax.set_title("2D dam break: surge front")
+    fig.tight_layout(); fig.savefig(path, dpi=110); plt.close(fig)
+
+
+@register("dam-break", "2D dam break: surge front against Martin & Moyce (1952), liquid volume conserved",
+          plot=plot_dam_break)
+def dam_break(quick: bool) -> VerificationResult:
+    """Front at T = 1.5, 2, 2.5, 3 within -5 % / +15 % of the experiment; liquid volume within 0.5 %."""
+    result = VerificationResult("dam-break")
+    ref = _reference()
+    result.data["reference"] = ref
+    scale = np.sqrt(2 * G / A)
+    plan = [(10, 3.05, False)] if quick else [(20, 6.0, False), (40, 6.0, False), (40, 6.0, True)]
+    for cells, t_max, particles in plan:
+        data = _run(cells, t_max / scale, particles)
+        T, Z = data["time"] * scale, data["front"] / A
+        tag = f"{cells}_per_a" + ("_particles" if particles else "")
+        for tt in TIMES:
+            z_ref = float(np.interp(tt, ref[:, 0], ref[:, 1]))
+            dev = float(np.interp(tt, T, Z)) / z_ref - 1.0
+            result.metrics[f"{tag}_front_T{tt:g}"] = Metric(dev, 0.0, (LOW, HIGH), kind="range",
+                                                            note="(Z - Z_exp) / Z_exp")
+        vol = data["liquid_volume"]
+        change = float(np.max(np.abs(vol - vol[0])) / vol[0])
+        result.metrics[f"{tag}_volume_change_to_T{t_max:g}"] = Metric(change, 0.0, VOLUME_TOL, kind="max")
+        result.data.setdefault("runs", []).append(
+            {"label": f"hydroelastic, {cells} cells across a" + (", particles" if particles else ""),
+             "T": T, "Z": Z})
+    return result
