@@ -264,10 +264,9 @@ def test_singular_closed_box_always_converges(name):
 
 # ------------------------------------------------------------------------ MGPCG and PyAMG agree
 @pytest.mark.parametrize("bc", [DIR2, NEU2], ids=["dirichlet-top", "closed-box"])
-# at rtol 1e-13 pyamg's CG meets round-off (p.Ap ~ 0) on the singular box and stops with this
-# warning, by then far below the 1e-8 agreement asserted here
-@pytest.mark.filterwarnings("ignore::UserWarning")
 def test_mgpcg_and_pyamg_agree(bc):
+    # at rtol 1e-13 pyamg's CG meets round-off (p.Ap ~ 0) on the singular box and stops with an
+    # "Indefinite preconditioner" warning, by then far below the 1e-8 agreement asserted here
     rho, dx = water_layer_with_drops(64, 48)
     bx, by, bz = face_betas(rho, bc)
     b = rhs(rho.shape, 11)
