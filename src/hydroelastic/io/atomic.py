@@ -8,10 +8,11 @@ a power cut.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 
-__all__ = ["atomic_write_bytes", "atomic_write_text"]
+__all__ = ["atomic_replace", "atomic_write_bytes", "atomic_write_text"]
 
 
 def _umask() -> int:
@@ -36,16 +37,21 @@ def _fsync_dir(folder: str) -> None:
         os.close(fd)
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` (bytes) to ``path`` atomically via a fsync-ed temp file and os.replace."""
+@contextlib.contextmanager
+def atomic_replace(path: str | os.PathLike):
+    """Yield a temporary path beside ``path``; when the block ends, fsync it and rename it over ``path``.
+
+    The block writes the whole file at the temporary path (by name, so libraries such as h5py
+    can write it too). If the block raises, the temporary file is removed and ``path`` is untouched.
+    """
     path = os.fspath(path)
     folder = os.path.dirname(os.path.abspath(path))
     name = os.path.basename(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
+        yield tmp
+        with open(tmp, "rb+") as f:
             os.fsync(f.fileno())
         # mkstemp creates 0600; give the file the permissions open() would have given it.
         os.chmod(tmp, 0o666 & ~_UMASK)
@@ -57,6 +63,13 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
             pass
         raise
     _fsync_dir(folder)
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` (bytes) to ``path`` atomically via a fsync-ed temp file and os.replace."""
+    with atomic_replace(path) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(data)
 
 
 def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> None:

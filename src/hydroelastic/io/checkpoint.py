@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from .atomic import _fsync_dir
+from .atomic import atomic_replace
 
 FORMAT_VERSION = 1
 _NAME = re.compile(r"^checkpoint_(\d+)\.h5$")
@@ -64,26 +63,13 @@ def write_checkpoint(run_dir: str | os.PathLike, step: int, model_state: dict, s
     folder = checkpoint_dir(run_dir)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"checkpoint_{int(step):09d}.h5"
-    fd, tmp = tempfile.mkstemp(prefix=".checkpoint.", suffix=".tmp", dir=folder)
-    os.close(fd)
-    try:
+    with atomic_replace(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["format_version"] = FORMAT_VERSION
             f.attrs["step"] = int(step)
             _write_group(f.create_group("model"), model_state)
             _write_group(f.create_group("simulation"), simulation_state)
             f.attrs["complete"] = 1
-            f.flush()
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    _fsync_dir(str(folder))
     for old in list_checkpoints(run_dir)[:-max(int(keep), 1)]:
         try:
             old.unlink()
