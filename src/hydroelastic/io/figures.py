@@ -10,7 +10,8 @@ from .series import read_series
 from .vtk import read_vti
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the file-only Agg backend (figures are written, never shown)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -26,7 +27,7 @@ def plot_series(run_dir: Path, path: Path) -> Path | None:
     cols = [c for c in data if c != "time"]
     if not cols or len(data["time"]) < 2:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     ncol = 2 if len(cols) > 1 else 1
     nrow = int(np.ceil(len(cols) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(5.5 * ncol, 2.6 * nrow), squeeze=False, sharex=True)
@@ -58,7 +59,7 @@ def plot_snapshots(run_dir: Path, path: Path, count: int = 4) -> Path | None:
     if not entries:
         return None
     pick = np.unique(np.linspace(0, len(entries) - 1, min(count, len(entries))).round().astype(int))
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(len(pick), 1, figsize=(7, 2.6 * len(pick) + 0.4), squeeze=False, layout="constrained")
     for ax, n in zip(axes[:, 0], pick):
         t, f = entries[n]

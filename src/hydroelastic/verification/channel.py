@@ -7,6 +7,7 @@ from ..fluid.phases import PhaseProperties
 from ..grid.boundary import BoundaryConditions, Inflow, Outflow, Wall
 from ..grid.staggered import FACES, StaggeredGrid
 from ..model import Model, Numerics
+from ..io.figures import pyplot
 from .base import Metric, VerificationResult, register
 
 HEIGHT = 1.0     # m, channel height H
@@ -39,9 +40,7 @@ def _outlet_profile(model: Model, x: float) -> tuple[np.ndarray, np.ndarray]:
 
 def plot_channel(result: VerificationResult, path: str) -> None:
     """Developed profile u(y) against the Poiseuille parabola."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 4))
     for run in result.data["runs"]:
         ax.plot(run["u"], run["y"], "o-", ms=3, label=f"hydroelastic, {run['n']} cells across, x = {run['x']:.1f} m")

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..backend import FLOAT
 from ..fluid.cip import central_gradient, cip_advect
+from ..io.figures import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 #: Halo width of the CIP stencils in x, y (and z in 3D).
@@ -189,10 +190,7 @@ def run(quick: bool) -> VerificationResult:
 
 def plot(result: VerificationResult, png_path: str) -> None:
     """Draw (a) error against resolution with fitted slopes, (b) the square wave after 1000 steps."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     d = result.data
     fig, (ax_a, ax_b) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)

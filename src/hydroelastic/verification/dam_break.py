@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io.figures import pyplot
 from .base import Metric, VerificationResult, register
 
 A = 0.05715          # m, column width a (Martin & Moyce's 2.25 in column, height 2a)
@@ -40,9 +41,7 @@ def _run(cells_across: int, t_end: float, particles: bool) -> dict[str, np.ndarr
 
 def plot_dam_break(result: VerificationResult, path: str) -> None:
     """Front Z = x/a against T = t sqrt(2g/a), with Martin & Moyce's points and the issue's band."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     ref = result.data["reference"]
     fig, ax = plt.subplots(figsize=(6, 4.2))
     ax.plot(ref[:, 0], ref[:, 1], "ko", mfc="none", label="Martin & Moyce 1952 (a = 2.25 in)")

@@ -10,6 +10,7 @@ from ..grid.boundary import BoundaryConditions, Outflow, Periodic, Wall
 from ..grid.staggered import CENTRE, FACES, StaggeredGrid
 from ..io.probes import sample
 from ..model import Model, Numerics
+from ..io.figures import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 
@@ -61,16 +62,9 @@ def _cavity_profiles(model: Model):
 
 
 
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def plot_cavity(result: VerificationResult, path: str) -> None:
     """Centreline profiles u(y) and v(x) against Ghia et al. (1982) for each Reynolds number run."""
-    plt = _pyplot()
+    plt = pyplot()
     runs = result.data["runs"]
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for run in runs:
@@ -160,7 +154,7 @@ def _max_error(a: list[np.ndarray], b: list[np.ndarray]) -> float:
 
 def plot_taylor_green(result: VerificationResult, path: str) -> None:
     """Velocity error against resolution and against dt (log-log) with the fitted slopes."""
-    plt = _pyplot()
+    plt = pyplot()
     d = result.data
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     n = np.asarray(d["n"], dtype=float)

@@ -59,6 +59,7 @@ from ..interface.correction import correct_liquid_fraction
 from ..interface.levelset import interpolate_centres
 from ..interface.particles import FreeSurfaceParticles
 from ..operators.staggered_ops import velocity_faces_to_location
+from ..io.figures import pyplot
 from .base import Metric, VerificationResult, register
 
 CFL = 0.25                 # METHOD.md section 2: advective CFL <= 0.25
@@ -292,9 +293,7 @@ def _plot_data(run: dict) -> dict:
 
 def plot_interface(result: VerificationResult, path: str) -> None:
     """phi = 1/2 contours with and without particles against the exact shape, one panel per run."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     runs = result.data["runs"]
     fig, axes = plt.subplots(1, len(runs), figsize=(4.2 * len(runs), 4.4), squeeze=False)
     flow = ZALESAK if runs[0]["flow"] == "zalesak" else VORTEX

@@ -11,6 +11,7 @@ import numpy as np
 from scipy.special import ellipk
 
 from ..rigid import RigidBody, quaternion as quat, rigid_fit
+from ..io.figures import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 #: Principal moments (kg m^2) of the torque-free body: I1 < I2 < I3, the intermediate axis unstable.
@@ -121,9 +122,7 @@ def _heave_pitch() -> dict:
 
 def plot_rigid_body(result: VerificationResult, path: str) -> None:
     """Body angular velocity against time (the flip) and the drifts of L, E and |q| on log axes."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     runs = result.data["runs"]
     first, interval = result.data["flip_reference"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -245,9 +244,7 @@ def _rotation_3d(seed: int) -> np.ndarray:
 
 def plot_rigid_frame(result: VerificationResult, path: str) -> None:
     """The ring at reference and moved + ovalised with the rigid fit over it; the recovered deformation."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     d = result.data["plot"]
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
     ax = axes[0]

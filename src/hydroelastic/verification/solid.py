@@ -16,6 +16,7 @@ import math
 import numpy as np
 
 from ..solid import Material, ParticleSet, SPHSolid, annulus, box
+from ..io.figures import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 # --- shared ---------------------------------------------------------------------------------
@@ -94,9 +95,7 @@ def run_plate(layers: int, v_f: float, periods: float = 1.25, **options) -> dict
 
 def plot_plate(result: VerificationResult, path: str) -> None:
     """Tip deflection against time, with the thin-plate period marked; convergence when measured."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     runs = result.data["runs"]
     conv = result.data.get("convergence")
     fig, axes = plt.subplots(1, 2 if conv else 1, figsize=(10 if conv else 6, 4), squeeze=False)
@@ -201,9 +200,7 @@ def run_ring(layers: int, n: int, periods: float = 1.15, speed: float = 0.02, st
 
 def plot_ring(result: VerificationResult, path: str) -> None:
     """Modal radial displacement against time and measured against Hoppe frequencies."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4))
     for run in result.data["runs"]:
         ax.plot(run["t"] * run["frequency_theory"], run["modal"] / np.max(np.abs(run["modal"])),
@@ -308,9 +305,7 @@ def run_bar(cross: int, peak_yields: float = 4.0, transits: float = 12.0, **opti
 
 def plot_bar(result: VerificationResult, path: str) -> None:
     """Stress-strain at the bar centre against the exact uniaxial J2 response."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     run = result.data["run"]
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(1e3 * run["strain"], 1e-6 * run["stress"], "o", ms=2.5, label=f"SPH, {run['cross']} particles across")
