@@ -33,3 +33,18 @@ class CpuMonitor:
         if b0 is None or b1 is None or t1 <= t0:
             return None
         return max(0.0, ((b1 - b0) - (o1 - o0)) / ((t1 - t0) * (os.cpu_count() or 1)))
+
+
+def least_disturbed(measure, tries: int, max_foreign: float) -> dict:
+    """Call ``measure()`` (a dict with ``foreign_cpu_share``) until other processes took at most
+    ``max_foreign`` of the CPU, at most ``tries`` times; return the least disturbed row with ``tries``."""
+    best = None
+    for attempt in range(1, tries + 1):
+        row = measure()
+        share = row["foreign_cpu_share"]
+        if best is None or (share is not None and share < best["foreign_cpu_share"]):
+            best = row
+        if share is None or share <= max_foreign:
+            break
+    best["tries"] = attempt
+    return best

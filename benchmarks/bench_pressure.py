@@ -26,7 +26,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import CpuMonitor  # noqa: E402
+from _common import CpuMonitor, least_disturbed  # noqa: E402
 
 RATIO = 1000.0
 TARGET_400x300_S = 0.1    # s, MGPCG on 400x300 including set-up
@@ -82,17 +82,8 @@ def measure(name, cells, repeat, rtol, max_foreign=0.1, tries=3):
     bx, by, bz, b, dx, bc = problem(cells)
     solver = make_solver(name)
     solver.solve(bx, by, bz, b, dx, bc, rtol=rtol)  # warm-up: JIT, buffers, imports
-    best = None
-    for attempt in range(1, tries + 1):
-        row = _timed(solver, name, cells, (bx, by, bz, b, dx, bc), repeat, rtol)
-        row["tries"] = attempt
-        share = row["foreign_cpu_share"]
-        if best is None or (share is not None and share < best["foreign_cpu_share"]):
-            best = row
-        if share is None or share <= max_foreign:
-            break
-    best["tries"] = attempt
-    return best
+    return least_disturbed(lambda: _timed(solver, name, cells, (bx, by, bz, b, dx, bc), repeat, rtol),
+                           tries, max_foreign)
 
 
 def _timed(solver, name, cells, problem_args, repeat, rtol):

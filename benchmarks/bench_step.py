@@ -29,7 +29,7 @@ import tomllib
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _common import CpuMonitor  # noqa: E402
+from _common import CpuMonitor, least_disturbed  # noqa: E402
 
 PHASES = ("advect", "non_advection", "project")
 
@@ -90,24 +90,18 @@ def run(cells_per_axis, dimension, steps, warmup=2, max_foreign=0.1, tries=3):
     of the CPU, time another ``steps`` steps (up to ``tries`` times) and keep the least disturbed."""
     t0 = time.perf_counter()
     model = build(cells_per_axis, dimension)  # build_model already calls initialise()
-    model.initialise()                         # idempotent; kept so the recipe reads as documented
     t_build = time.perf_counter() - t0
     t0 = time.perf_counter()
     for _ in range(warmup):
         model.step(model.stable_dt(0.25, 1e-3))
     t_warm = time.perf_counter() - t0
     spent = instrument(model)
-    best = None
-    for attempt in range(1, tries + 1):
+    def measure():
         row = _timed_steps(model, spent, cells_per_axis, steps)
         row.update(build_seconds=t_build, warmup_seconds=t_warm)
-        share = row["foreign_cpu_share"]
-        if best is None or (share is not None and share < best["foreign_cpu_share"]):
-            best = row
-        if share is None or share <= max_foreign:
-            break
-    best["tries"] = attempt
-    return best
+        return row
+
+    return least_disturbed(measure, tries, max_foreign)
 
 
 def _timed_steps(model, spent, cells_per_axis, steps):
