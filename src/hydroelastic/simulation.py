@@ -192,6 +192,12 @@ class Simulation:
                 while next_field <= model.time + eps:
                     next_field += self.fields_interval
 
+        def save() -> Path | None:
+            # rows written before the checkpoint must be on disk with it
+            if series is not None:
+                series.flush()
+            return self.checkpoint(next_out, next_field, field_index, iterations)
+
         stop_signal: list[int] = []
         previous_handlers = {}
         if self.handle_signals and threading.current_thread() is threading.main_thread():
@@ -205,7 +211,7 @@ class Simulation:
             if resumed_from is None:
                 output()
                 # a first checkpoint, so that even an early blow-up leaves a state to resume from
-                self.checkpoint(next_out, next_field, field_index, iterations)
+                save()
             with Progress(self.end, enabled=self.progress, log=self.log if self.out_dir else None) as bar:
                 while model.time < self.end - eps:
                     dt = model.stable_dt(self.cfl, self.max_dt) if self.adaptive else self.max_dt
@@ -228,9 +234,7 @@ class Simulation:
                     bar.update(model.time, dt, model.step_count)
                     limit = self.stop_after_steps is not None and model.step_count >= self.stop_after_steps
                     if stop_signal or limit:
-                        if series is not None:
-                            series.close()
-                        path = self.checkpoint(next_out, next_field, field_index, iterations)
+                        path = save()
                         why = f"signal {signal.Signals(stop_signal[0]).name}" if stop_signal else "step limit"
                         self.log(f"stopped ({why}) at step {model.step_count}, t = {model.time:.6g} s; "
                                  f"checkpoint {path.name if path else 'not written (no run directory)'}")
@@ -239,17 +243,15 @@ class Simulation:
                     due_steps = self.checkpoint_every and model.step_count % self.checkpoint_every == 0
                     due_wall = self.checkpoint_wall and now - last_checkpoint_wall >= self.checkpoint_wall
                     if due_steps or due_wall:
-                        if series is not None:
-                            series.flush()
-                        self.checkpoint(next_out, next_field, field_index, iterations)
+                        save()
                         last_checkpoint_wall = now
+            # a final checkpoint lets a finished run be extended (--resume with a later time.end)
+            save()
         finally:
             for sig, handler in previous_handlers.items():
                 signal.signal(sig, handler)
-        if series is not None:
-            series.close()
-        # a final checkpoint lets a finished run be extended (--resume with a later time.end)
-        self.checkpoint(next_out, next_field, field_index, iterations)
+            if series is not None:
+                series.close()
         wall = _time.perf_counter() - wall0
         steps = model.step_count - steps0
         summary = {"steps": model.step_count, "time": model.time, "wall_seconds": wall,
