@@ -356,3 +356,26 @@ def test_corner_halo_of_two_no_slip_walls():
     h, ny = G, grid.cells[1]
     # u ghost row above the lid averaged with the last interior row gives U, including the x halo columns
     np.testing.assert_allclose(0.5 * (u[:, h + ny, 0] + u[:, h + ny - 1, 0]), U, atol=EXACT)
+
+
+@pytest.mark.parametrize("on_axis", [True, False])
+@pytest.mark.parametrize("axis", [0, 1, 2])
+def test_compiled_halo_fill_matches_the_numpy_reference_bit_for_bit(axis, on_axis):
+    """The compiled halo fill writes exactly what the numpy slice version writes, every mode pair."""
+    from hydroelastic.grid.boundary import _fill_axis, _fill_axis_numpy
+
+    rng = np.random.default_rng(axis + 3 * on_axis)
+    g, n = 2, 5
+    shape = [7, 6, 4]
+    shape[axis] = n + 2 * g + (1 if on_axis else 0)
+    modes = ("even", "odd", "copy", "periodic")
+    for m0 in modes:
+        for m1 in modes:
+            if (m0 == "periodic") != (m1 == "periodic"):
+                continue
+            a = rng.standard_normal(shape)
+            before, b = a.copy(), a.copy()
+            _fill_axis(a, axis, g, n, on_axis, (m0, m1), (0.3, -1.7))
+            _fill_axis_numpy(b, axis, g, n, on_axis, (m0, m1), (0.3, -1.7))
+            assert np.array_equal(a, b), (m0, m1)
+            assert not np.array_equal(a, before)  # the halo was written

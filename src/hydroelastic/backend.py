@@ -42,6 +42,15 @@ def cell_kernel(fn):
     return numba.njit(cache=True, fastmath=FASTMATH)(fn)
 
 
+def plane_kernel(fn):
+    """Compile a per-row (plane, line) function that is inlined into its loop driver."""
+    # Numba IR inlining: called out of line, a row function cannot prove its indices
+    # non-negative, so every load keeps Numba's negative-index wrap-around and the row loop
+    # does not vectorise (measured: a 96-cell row loop 13x slower than the same loop inlined).
+    # Used for the few row functions of the hot loops only, which keeps the first compile short.
+    return numba.njit(cache=True, inline="always", fastmath=FASTMATH)(fn)
+
+
 def loop_driver(fn):
     """Compile a loop driver that visits cells or particles (parallel when enabled)."""
     return numba.njit(cache=True, parallel=PARALLEL, fastmath=FASTMATH)(fn)

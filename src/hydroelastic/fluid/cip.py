@@ -60,14 +60,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..backend import FLOAT, cell_kernel, loop_driver, plane_kernel, prange
 
 #: Halo width the sweeps read: one upwind cell for CIP, two for the transverse cubic.
 HALO = 2
 
 
 # ----------------------------------------------------------------------------- per-point kernels
-@cell_kernel
+@plane_kernel
 def _cip_cubic(f0, f1, g0, g1, d, xi):
     """Value and slope at xi of the cubic with (f0, g0) at 0 and (f1, g1) at d (1D CIP profile)."""
     d2 = d * d
@@ -78,7 +78,7 @@ def _cip_cubic(f0, f1, g0, g1, d, xi):
     return value, slope
 
 
-@cell_kernel
+@plane_kernel
 def _upwind_cubic_shift(g, m, i, j, k, si, sj, sk, t):
     """g[m] at t in [0, 1] upwind steps (si, sj, sk) from (i, j, k): cubic through -1, 0, +1, +2 steps."""
     gd = g[m, i - si, j - sj, k - sk]  # one cell downwind
@@ -90,7 +90,7 @@ def _upwind_cubic_shift(g, m, i, j, k, si, sj, sk, t):
     return (-t * tm * t2 * gd + 3.0 * tp * tm * t2 * g0 - 3.0 * tp * t * t2 * g1 + tp * t * tm * g2) / 6.0
 
 
-@cell_kernel
+@plane_kernel
 def _difference(vel, i, j, k, di, dj, dk, dx):
     """Central difference of vel along (di, dj, dk) (1/s), one-sided at the array edge, 0 for a zero offset."""
     n0, n1, n2 = vel.shape
@@ -102,7 +102,7 @@ def _difference(vel, i, j, k, di, dj, dk, dx):
     return (vel[ip, jp, kp] - vel[im, jm, km]) / (max(steps, 1) * dx)
 
 
-@cell_kernel
+@plane_kernel
 def _sweep_point(f_in, g_in, vel, f_out, g_out, i, j, k, a, ai, aj, ak, b, bi, bj, bk, c, ci, cj, ck,
                  dt, dx, fmin, fmax):
     """One point of the 1D CIP sweep along axis a (offsets ai, aj, ak) with transverse axes b, c."""
@@ -114,11 +114,16 @@ def _sweep_point(f_in, g_in, vel, f_out, g_out, i, j, k, a, ai, aj, ak, b, bi, b
                         g_in[a, i + si, j + sj, k + sk], -s * dx, xi)
     t = abs(u) * dt / dx  # departure distance in upwind cells
     gb = _upwind_cubic_shift(g_in, b, i, j, k, si, sj, sk, t)
-    gc = _upwind_cubic_shift(g_in, c, i, j, k, si, sj, sk, t)
     # Source of the split gradient equation: chain rule of f(x - u_a(x) dt) (M3).
     g_out[a, i, j, k] = ga * (1.0 - dt * _difference(vel, i, j, k, ai, aj, ak, dx))
     g_out[b, i, j, k] = gb - dt * _difference(vel, i, j, k, bi, bj, bk, dx) * ga
-    g_out[c, i, j, k] = gc - dt * _difference(vel, i, j, k, ci, cj, ck, dx) * ga
+    if ci == 0 and cj == 0 and ck == 0:
+        # 2D: c is the unused z axis, whose gradient stays what it is (zero); skipping its
+        # shift and difference saves a quarter of the sweep
+        g_out[c, i, j, k] = g_in[c, i, j, k]
+    else:
+        gc = _upwind_cubic_shift(g_in, c, i, j, k, si, sj, sk, t)
+        g_out[c, i, j, k] = gc - dt * _difference(vel, i, j, k, ci, cj, ck, dx) * ga
     f_out[i, j, k] = min(max(fv, fmin), fmax)
 
 

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..backend import cell_kernel, loop_driver, prange
+from ..backend import loop_driver, plane_kernel, prange
 
 
-@cell_kernel
+@plane_kernel
 def _viscous_cell(uc, ud0, ud1, mu, rho, i, j, k, c, d0, d1, sz, inv_dx2):
     # offsets of the component's own axis and of the two transverse axes
     ci, cj, ck = (1 if c == 0 else 0), (1 if c == 1 else 0), (1 if c == 2 else 0)
@@ -57,7 +57,7 @@ def add_viscous_acceleration(vel, mu, rho, c, dx, dt, lo, hi, sz, out):
                  sz, 1.0 / (dx * dx), dt)
 
 
-@cell_kernel
+@plane_kernel
 def _strain_rate_norm_cell(u, v, w, i, j, k, sz, inv_dx):
     # |S| = sqrt(2 S_ij S_ij) at the cell centre: normal rates from the two faces,
     # shear rates from central differences of the face velocities averaged to centres

@@ -11,6 +11,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from ..backend import serial_kernel
 from .staggered import CENTRE, FACES, StaggeredGrid
 
 SIDES = ("low", "high")
@@ -104,6 +105,73 @@ def _ax(arr_ndim: int, axis: int, index) -> tuple:
     return tuple(sl)
 
 
+_MODE = {"even": 0, "odd": 1, "copy": 2, "periodic": 3}
+
+
+@serial_kernel
+def _set_plane(a, axis, dst, src):
+    """a[dst] = a[src] on the planes normal to axis (3D array)."""
+    n0, n1, n2 = a.shape
+    for i in range(n0 if axis != 0 else 1):
+        for j in range(n1 if axis != 1 else 1):
+            for k in range(n2 if axis != 2 else 1):
+                di, dj, dk = (dst if axis == 0 else i), (dst if axis == 1 else j), (dst if axis == 2 else k)
+                si, sj, sk = (src if axis == 0 else i), (src if axis == 1 else j), (src if axis == 2 else k)
+                a[di, dj, dk] = a[si, sj, sk]
+
+
+@serial_kernel
+def _fill_axis_3d(a, axis, g, n, on_axis, mode0, mode1, val0, val1):
+    """Compiled _fill_axis for a 3D array (modes as _MODE numbers), the same values bit for bit."""
+    if on_axis:
+        first, last = g, g + n
+        if mode1 == 3:
+            _set_plane(a, axis, last, first)
+        for side in range(2):
+            mode, val = (mode0, val0) if side == 0 else (mode1, val1)
+            for m in range(1, g + 1):
+                if side == 0:
+                    dst, src, wrap, b = first - m, first + m, last - m, first
+                else:
+                    dst, src, wrap, b = last + m, last - m, first + m, last
+                _halo_value(a, axis, mode, val, dst, src, wrap, b)
+    else:
+        first, last = g, g + n - 1
+        for side in range(2):
+            mode, val = (mode0, val0) if side == 0 else (mode1, val1)
+            for m in range(g):
+                if side == 0:
+                    dst, src, wrap, b = first - 1 - m, first + m, last - m, first
+                else:
+                    dst, src, wrap, b = last + 1 + m, last - m, first + m, last
+                _halo_value(a, axis, mode, val, dst, src, wrap, b)
+
+
+@serial_kernel
+def _halo_value(a, axis, mode, val, dst, src, wrap, b):
+    """One halo plane dst from its mode: periodic wrap, odd 2 val - a[src], even a[src], copy a[b]."""
+    if mode == 3:
+        _set_plane(a, axis, dst, wrap)
+    elif mode == 1:
+        _set_odd(a, axis, dst, src, val)
+    elif mode == 0:
+        _set_plane(a, axis, dst, src)
+    else:
+        _set_plane(a, axis, dst, b)
+
+
+@serial_kernel
+def _set_odd(a, axis, dst, src, val):
+    """a[dst] = 2 val - a[src] on the planes normal to axis (the odd reflection about val)."""
+    n0, n1, n2 = a.shape
+    for i in range(n0 if axis != 0 else 1):
+        for j in range(n1 if axis != 1 else 1):
+            for k in range(n2 if axis != 2 else 1):
+                di, dj, dk = (dst if axis == 0 else i), (dst if axis == 1 else j), (dst if axis == 2 else k)
+                si, sj, sk = (src if axis == 0 else i), (src if axis == 1 else j), (src if axis == 2 else k)
+                a[di, dj, dk] = 2.0 * val - a[si, sj, sk]
+
+
 def _fill_axis(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, modes, values) -> None:
     """Fill the halo of ``a`` along ``axis``: modes per side are even, odd, copy or periodic.
 
@@ -113,6 +181,18 @@ def _fill_axis(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, modes, v
     """
     if g == 0:
         return
+    nd = a.ndim
+    if nd == 3 and a.dtype == np.float64:
+        # one compiled call instead of 2 g numpy slice assignments (the halo fill took 9 % of
+        # a 96 x 96 dam-break step in Python overhead)
+        _fill_axis_3d(a, axis, g, n, on_axis, _MODE[modes[0]], _MODE[modes[1]],
+                      float(values[0]), float(values[1]))
+    else:
+        _fill_axis_numpy(a, axis, g, n, on_axis, modes, values)
+
+
+def _fill_axis_numpy(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, modes, values) -> None:
+    """_fill_axis with numpy slices, for any dimension and dtype (the reference of the compiled one)."""
     nd = a.ndim
     if on_axis:
         first, last = g, g + n  # boundary face indices

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..backend import FLOAT, loop_driver, plane_kernel, prange
 
 
-@cell_kernel
+@plane_kernel
 def _divergence_cell(u, v, w, i, j, k, sz, inv_dx):
     return ((u[i + 1, j, k] - u[i, j, k]) + (v[i, j + 1, k] - v[i, j, k])
             + (w[i, j, k + sz] - w[i, j, k]) * sz) * inv_dx

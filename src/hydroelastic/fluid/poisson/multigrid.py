@@ -41,12 +41,13 @@ from __future__ import annotations
 import math
 import time
 
+import numba
 import numpy as np
 
-from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, prange, serial_kernel
+from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, plane_kernel, prange, serial_kernel
 
-from .operator import (PARALLEL_MIN_CELLS, apply_flat, check_shapes, fill_diagonal,
-                       fill_fine_coefficients, is_singular, neighbour_sum, parse_bc)
+from .operator import (apply_flat, check_shapes, fill_diagonal,
+                       fill_fine_coefficients, is_singular, neighbour_sum, parse_bc, threaded)
 
 # Columns of the per-level integer table ``lv``.
 NX, NY, NZ, OFF, CXF, CYF, CZF, SPLIT, CONFLICT, SIDE = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
@@ -56,7 +57,7 @@ _NCOL = SIDE + 6
 # --------------------------------------------------------------------------
 # Red-black Gauss-Seidel
 # --------------------------------------------------------------------------
-@cell_kernel
+@plane_kernel
 def _gs_plane_2d(u, f, cw, cs, invd, i, nx, ny, colour, reverse):
     """One colour of x-plane i (nz == 1): u_c = (f_c + sum c_f u_nb) / d_c."""
     base = i * ny
@@ -96,7 +97,7 @@ def _gs_plane_3d(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse):
                     + cb[c] * u[km] + cb[kp] * u[kp]) * invd[c]
 
 
-@cell_kernel
+@plane_kernel
 def _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed):
     if threed:
         _gs_plane_3d(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse)
@@ -105,12 +106,12 @@ def _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed):
 
 
 @loop_driver
-def colour_pass(u, f, cw, cs, cb, invd, nx, ny, nz, colour, reverse, split, threed):
+def colour_pass(u, f, cw, cs, cb, invd, nx, ny, nz, colour, reverse, split, threed, par):
     """One Gauss-Seidel pass over the cells with (i+j+k) % 2 == colour (u in Pa)."""
     npar = nx - split
     if reverse and split:
         _gs_plane(u, f, cw, cs, cb, invd, nx - 1, nx, ny, nz, colour, reverse, threed)
-    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+    if threaded(nx * ny * nz, par):
         for i in prange(npar):
             _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed)
     else:
@@ -121,17 +122,27 @@ def colour_pass(u, f, cw, cs, cb, invd, nx, ny, nz, colour, reverse, split, thre
 
 
 @cell_kernel
-def _init_plane(u, f, invd, i, ny, nz):
+def _init_plane_3d(u, f, invd, i, ny, nz):
     for j in range(ny):
         for k in range(nz):
             c = (i * ny + j) * nz + k
             u[c] = f[c] * invd[c] if ((i + j + k) & 1) == 0 else 0.0
 
 
+@plane_kernel
+def _init_plane(u, f, invd, i, ny, nz):
+    if nz == 1:  # 2D: the row loop inlined without the length-1 k loop
+        for j in range(ny):
+            c = i * ny + j
+            u[c] = f[c] * invd[c] if ((i + j) & 1) == 0 else 0.0
+    else:
+        _init_plane_3d(u, f, invd, i, ny, nz)
+
+
 @loop_driver
-def first_red_pass(u, f, invd, nx, ny, nz):
+def first_red_pass(u, f, invd, nx, ny, nz, par):
     """Red pass from a zero guess (red u = f/d, black u = 0), no read of u."""
-    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+    if threaded(nx * ny * nz, par):
         for i in prange(nx):
             _init_plane(u, f, invd, i, ny, nz)
     else:
@@ -142,8 +153,31 @@ def first_red_pass(u, f, invd, nx, ny, nz):
 # --------------------------------------------------------------------------
 # Transfer between levels
 # --------------------------------------------------------------------------
+@plane_kernel
+def _restrict_plane_2d(u, f, cw, cs, diag, fc, I, nx, ny, nyc, cxf, cyf, w):
+    """2D (nz == 1) coarse plane I of restrict_residual, the same sums in the same order without
+    the length-1 k loops and the per-cell neighbour_sum call (3-4x faster, measured)."""
+    for J in range(nyc):
+        s = 0.0
+        for a in range(1 + cxf):
+            i = (I << cxf) + a
+            if i < nx:
+                base = i * ny
+                bm = base - ny if i > 0 else base + (nx - 1) * ny
+                bp = base + ny if i < nx - 1 else base - (nx - 1) * ny
+                for b in range(1 + cyf):
+                    j = (J << cyf) + b
+                    if j < ny:
+                        c = base + j
+                        jm = c - 1 if j > 0 else c + ny - 1
+                        jp = c + 1 if j < ny - 1 else c - ny + 1
+                        s += f[c] - diag[c] * u[c] + (cw[c] * u[bm + j] + cw[bp + j] * u[bp + j]
+                                                      + cs[c] * u[jm] + cs[jp] * u[jp])
+        fc[I * nyc + J] = s * w
+
+
 @cell_kernel
-def _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed):
+def _restrict_plane_3d(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed):
     sx = ny * nz
     for J in range(nyc):
         for K in range(nzc):
@@ -163,11 +197,19 @@ def _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cy
             fc[(I * nyc + J) * nzc + K] = s * w
 
 
+@plane_kernel
+def _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed):
+    if threed:
+        _restrict_plane_3d(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
+    else:
+        _restrict_plane_2d(u, f, cw, cs, diag, fc, I, nx, ny, nyc, cxf, cyf, w)
+
+
 @loop_driver
-def restrict_residual(u, f, cw, cs, cb, diag, fc, nx, ny, nz, nxc, nyc, nzc, cxf, cyf, czf, threed):
+def restrict_residual(u, f, cw, cs, cb, diag, fc, nx, ny, nz, nxc, nyc, nzc, cxf, cyf, czf, threed, par):
     """Coarse right-hand side = average over children of the fine residual f - A u."""
     w = 1.0 / (1 << (cxf + cyf + czf))
-    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+    if threaded(nx * ny * nz, par):
         for I in prange(nxc):
             _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
     else:
@@ -176,7 +218,7 @@ def restrict_residual(u, f, cw, cs, cb, diag, fc, nx, ny, nz, nxc, nyc, nzc, cxf
 
 
 @cell_kernel
-def _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega):
+def _prolong_plane_3d(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega):
     I = i >> cxf
     for j in range(ny):
         J = j >> cyf
@@ -184,10 +226,20 @@ def _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega):
             u[(i * ny + j) * nz + k] += omega * uc[(I * nyc + J) * nzc + (k >> czf)]
 
 
+@plane_kernel
+def _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega):
+    if nz == 1:  # 2D: the row loop inlined without the length-1 k loop
+        I = i >> cxf
+        for j in range(ny):
+            u[i * ny + j] += omega * uc[I * nyc + (j >> cyf)]
+    else:
+        _prolong_plane_3d(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega)
+
+
 @loop_driver
-def prolong_add(u, uc, nx, ny, nz, nyc, nzc, cxf, cyf, czf, omega):
+def prolong_add(u, uc, nx, ny, nz, nyc, nzc, cxf, cyf, czf, omega, par):
     """u += omega * (piecewise-constant injection of the coarse correction uc)."""
-    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+    if threaded(nx * ny * nz, par):
         for i in prange(nx):
             _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega)
     else:
@@ -355,7 +407,7 @@ def _dense_solve(Ainv, f, u):
 
 
 @serial_kernel
-def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed):
+def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed, par):
     """ubuf[level 0] = M^-1 fbuf[level 0]: one symmetric V-cycle from a zero guess."""
     nlev = lv.shape[0]
     for lev in range(nlev - 1):
@@ -367,16 +419,16 @@ def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed):
         split = lv[lev, SPLIT]
         for sweep in range(nu):
             if sweep == 0 and lv[lev, CONFLICT] == 0:
-                first_red_pass(u, f, iv, nx, ny, nz)
+                first_red_pass(u, f, iv, nx, ny, nz, par)
             else:
                 if sweep == 0:
                     u[:] = 0.0
-                colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, False, split, threed)
-            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, False, split, threed)
+                colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, False, split, threed, par)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, False, split, threed, par)
         q = lv[lev + 1]
         nc = q[NX] * q[NY] * q[NZ]
         restrict_residual(u, f, a, s, b, d, fbuf[q[OFF]:q[OFF] + nc], nx, ny, nz,
-                          q[NX], q[NY], q[NZ], lv[lev, CXF], lv[lev, CYF], lv[lev, CZF], threed)
+                          q[NX], q[NY], q[NZ], lv[lev, CXF], lv[lev, CYF], lv[lev, CZF], threed, par)
     q = lv[nlev - 1]
     nc = q[NX] * q[NY] * q[NZ]
     _dense_solve(Ainv, fbuf[q[OFF]:q[OFF] + nc], ubuf[q[OFF]:q[OFF] + nc])
@@ -389,88 +441,111 @@ def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed):
         q = lv[lev + 1]
         nc = q[NX] * q[NY] * q[NZ]
         prolong_add(u, ubuf[q[OFF]:q[OFF] + nc], nx, ny, nz, q[NY], q[NZ],
-                    lv[lev, CXF], lv[lev, CYF], lv[lev, CZF], omega)
+                    lv[lev, CXF], lv[lev, CYF], lv[lev, CZF], omega, par)
         split = lv[lev, SPLIT]
         for sweep in range(nu):  # exact adjoint of the pre-smoothing: black then red, reversed
-            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, True, split, threed)
-            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, True, split, threed)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, True, split, threed, par)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, True, split, threed, par)
 
 
 @loop_driver
-def residual_norm2(b, q, r):
+def residual_norm2(b, q, r, par):
     """r = b - q; returns r . r."""
     s = 0.0
-    for c in prange(b.shape[0]):
-        v = b[c] - q[c]
-        r[c] = v
-        s += v * v
+    if threaded(b.shape[0], par):
+        for c in prange(b.shape[0]):
+            v = b[c] - q[c]
+            r[c] = v
+            s += v * v
+    else:
+        for c in range(b.shape[0]):
+            v = b[c] - q[c]
+            r[c] = v
+            s += v * v
     return s
 
 
 @loop_driver
-def update_solution(x, r, d, q, alpha):
+def update_solution(x, r, d, q, alpha, par):
     """x += alpha d, r -= alpha q; returns r . r."""
     s = 0.0
-    for c in prange(x.shape[0]):
-        x[c] += alpha * d[c]
-        v = r[c] - alpha * q[c]
-        r[c] = v
-        s += v * v
+    if threaded(x.shape[0], par):
+        for c in prange(x.shape[0]):
+            x[c] += alpha * d[c]
+            v = r[c] - alpha * q[c]
+            r[c] = v
+            s += v * v
+    else:
+        for c in range(x.shape[0]):
+            x[c] += alpha * d[c]
+            v = r[c] - alpha * q[c]
+            r[c] = v
+            s += v * v
     return s
 
 
 @loop_driver
-def dot_and_sums(r, z):
+def dot_and_sums(r, z, par):
     """Returns (r . z, sum z, sum r)."""
     rz = 0.0
     sz = 0.0
     sr = 0.0
-    for c in prange(r.shape[0]):
-        rz += r[c] * z[c]
-        sz += z[c]
-        sr += r[c]
+    if threaded(r.shape[0], par):
+        for c in prange(r.shape[0]):
+            rz += r[c] * z[c]
+            sz += z[c]
+            sr += r[c]
+    else:
+        for c in range(r.shape[0]):
+            rz += r[c] * z[c]
+            sz += z[c]
+            sr += r[c]
     return rz, sz, sr
 
 
 @loop_driver
-def update_direction(d, z, beta, shift):
+def update_direction(d, z, beta, shift, par):
     """d = (z - shift) + beta d."""
-    for c in prange(d.shape[0]):
-        d[c] = z[c] - shift + beta * d[c]
+    if threaded(d.shape[0], par):
+        for c in prange(d.shape[0]):
+            d[c] = z[c] - shift + beta * d[c]
+    else:
+        for c in range(d.shape[0]):
+            d[c] = z[c] - shift + beta * d[c]
 
 
 @serial_kernel
 def pcg(x, b, d, q, lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed,
-        singular, tol, maxiter):
+        singular, tol, maxiter, par):
     """Preconditioned CG on A x = b until ||r|| <= tol; returns (iterations, ||r||)."""
     nx, ny, nz = lv[0, NX], lv[0, NY], lv[0, NZ]
     n = nx * ny * nz
     r, z = fbuf[0:n], ubuf[0:n]
     b0 = cb[0:n] if threed else cb[0:0]
-    apply_flat(x, q, cw[0:n], cs[0:n], b0, diag[0:n], nx, ny, nz, threed)
-    rr = residual_norm2(b, q, r)
+    apply_flat(x, q, cw[0:n], cs[0:n], b0, diag[0:n], nx, ny, nz, threed, par)
+    rr = residual_norm2(b, q, r, par)
     if math.sqrt(rr) <= tol:
         return 0, math.sqrt(rr)
-    vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed)
-    rz, sz, sr = dot_and_sums(r, z)
+    vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed, par)
+    rz, sz, sr = dot_and_sums(r, z, par)
     # Singular A: the constant part of z is invisible to A; remove it so that
     # the iterate does not drift (r has zero mean up to round-off).
     shift = sz / n if singular else 0.0
     rz -= shift * sr
-    update_direction(d, z, 0.0, shift)
+    update_direction(d, z, 0.0, shift, par)
     for it in range(1, maxiter + 1):
-        dq = apply_flat(d, q, cw[0:n], cs[0:n], b0, diag[0:n], nx, ny, nz, threed)
+        dq = apply_flat(d, q, cw[0:n], cs[0:n], b0, diag[0:n], nx, ny, nz, threed, par)
         if not dq > 0.0:
             return it, math.sqrt(rr)
         alpha = rz / dq
-        rr = update_solution(x, r, d, q, alpha)
+        rr = update_solution(x, r, d, q, alpha, par)
         if math.sqrt(rr) <= tol:
             return it, math.sqrt(rr)
-        vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed)
-        rz_new, sz, sr = dot_and_sums(r, z)
+        vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed, par)
+        rz_new, sz, sr = dot_and_sums(r, z, par)
         shift = sz / n if singular else 0.0
         rz_new -= shift * sr
-        update_direction(d, z, rz_new / rz, shift)
+        update_direction(d, z, rz_new / rz, shift, par)
         rz = rz_new
     return maxiter, math.sqrt(rr)
 
@@ -562,6 +637,7 @@ class MGPCGSolver:
             Ainv = np.linalg.inv(A)
         t1 = time.perf_counter()
 
+        par = numba.get_num_threads() > 1  # threads for loops over >= PARALLEL_MIN_CELLS cells
         rhs, x = B["b"], B["x"]
         rhs[:] = np.asarray(b, dtype=FLOAT).ravel()
         if singular:
@@ -575,13 +651,13 @@ class MGPCGSolver:
             x[:] = 0.0
             return SolveInfo(np.zeros((nx, ny, nz)), 0, 0.0, True, t1 - t0, time.perf_counter() - t1)
         it, _ = pcg(x, rhs, B["d"], B["q"], lv, B["cw"], B["cs"], B["cb"], B["diag"], B["invd"],
-                    B["u"], B["f"], Ainv, self.nu, self.omega, threed, singular, rtol * bnorm, int(maxiter))
+                    B["u"], B["f"], Ainv, self.nu, self.omega, threed, singular, rtol * bnorm, int(maxiter), par)
         if singular:
             x -= x.mean()
         # true residual, not the recursively updated one
         q0 = B["q"]
         apply_flat(x, q0, B["cw"][:n], B["cs"][:n], B["cb"][:n] if threed else B["cb"][:0],
-                   B["diag"][:n], nx, ny, nz, threed)
+                   B["diag"][:n], nx, ny, nz, threed, par)
         res = float(np.linalg.norm(rhs - q0)) / bnorm
         p = x.reshape(nx, ny, nz).copy()
         t2 = time.perf_counter()

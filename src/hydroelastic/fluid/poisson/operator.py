@@ -22,15 +22,26 @@ faces add ``2 beta / dx^2`` to the diagonal through six per-side arrays.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 
-from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, prange
+from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, plane_kernel, prange
 
 _KINDS = ("neumann", "dirichlet", "periodic")
 
 #: Loops over fewer cells than this run serially: a parallel launch costs more.
 PARALLEL_MIN_CELLS = 4096
+
+
+@cell_kernel
+def threaded(n, par):
+    """True when a loop over n cells should run in threads: enough cells and par (more than one
+    thread in use, numba.get_num_threads() > 1, passed in: calling it here would stop caching)."""
+    # With one thread a prange loop still runs as a separately compiled gufunc whose body cannot
+    # prove its indices non-negative: it does not vectorise, and its plain loop twin is up to
+    # 10x faster (measured on a 96-cell row).
+    return n >= PARALLEL_MIN_CELLS and par
 
 
 def parse_bc(bc, threed: bool):
@@ -181,8 +192,26 @@ def neighbour_sum(u, cw, cs, cb, c, sx, sy, i, j, k, nx, ny, nz, threed):
     return s
 
 
+@plane_kernel
+def _apply_plane_2d(u, out, cw, cs, diag, i, nx, ny):
+    """2D (nz == 1) plane i of A u: the 3D loop's arithmetic in the same order, 3-4x faster
+    because the length-1 k loop and the per-cell call to neighbour_sum are gone (measured)."""
+    dot = 0.0
+    base = i * ny
+    bm = base - ny if i > 0 else base + (nx - 1) * ny
+    bp = base + ny if i < nx - 1 else base - (nx - 1) * ny
+    for j in range(ny):
+        c = base + j
+        jm = c - 1 if j > 0 else c + ny - 1
+        jp = c + 1 if j < ny - 1 else c - ny + 1
+        v = diag[c] * u[c] - (cw[c] * u[bm + j] + cw[bp + j] * u[bp + j] + cs[c] * u[jm] + cs[jp] * u[jp])
+        out[c] = v
+        dot += u[c] * v
+    return dot
+
+
 @cell_kernel
-def _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed):
+def _apply_plane_3d(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed):
     dot = 0.0
     for j in range(ny):
         for k in range(nz):
@@ -193,11 +222,18 @@ def _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed):
     return dot
 
 
+@plane_kernel
+def _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed):
+    if threed:
+        return _apply_plane_3d(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed)
+    return _apply_plane_2d(u, out, cw, cs, diag, i, nx, ny)
+
+
 @loop_driver
-def apply_flat(u, out, cw, cs, cb, diag, nx, ny, nz, threed):
+def apply_flat(u, out, cw, cs, cb, diag, nx, ny, nz, threed, par):
     """out = A u on flat arrays; returns u . A u (units of A p times p)."""
     dot = 0.0
-    if nx * ny * nz >= PARALLEL_MIN_CELLS:
+    if threaded(nx * ny * nz, par):
         for i in prange(nx):
             dot += _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed)
     else:
@@ -235,7 +271,7 @@ def apply_operator(beta_x, beta_y, beta_z, p, dx, bc, kappa=None):
     arr = fine_level_arrays(beta_x, beta_y, beta_z, dx, bc, kappa)
     u = np.ascontiguousarray(p, dtype=FLOAT).ravel()
     out = np.empty_like(u)
-    apply_flat(u, out, arr["cw"], arr["cs"], arr["cb"], arr["diag"], nx, ny, nz, threed)
+    apply_flat(u, out, arr["cw"], arr["cs"], arr["cb"], arr["diag"], nx, ny, nz, threed, numba.get_num_threads() > 1)
     return out.reshape(nx, ny, nz)
 
 
