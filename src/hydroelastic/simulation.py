@@ -389,7 +389,12 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
                      resume=resume, stop_after_steps=stop_after_steps)
     if not resume:
         sim.log(f"case {case.name}: {case.description.splitlines()[0] if case.description else ''}")
-    summary = sim.run()
+    from threadpoolctl import threadpool_limits
+    # BLAS on one thread: a run's BLAS calls are vector norms and small dense inverses, and
+    # OpenBLAS threads a norm of more than ~10^4 entries, then spin-waits on the other core
+    # (measured: a 192 x 192 dam break took 1.5x the wall time with a second core's worth of CPU)
+    with threadpool_limits(limits=1, user_api="blas"):
+        summary = sim.run()
     if model.bodies:
         from .io.body_figures import body_summary
         extra = body_summary(out_dir)
