@@ -3,7 +3,10 @@
 Kernels are written in two levels: a per-cell (or per-particle) function
 decorated with :func:`cell_kernel`, and a loop driver decorated with
 :func:`loop_driver` that visits the cells with :data:`prange`. Swapping the
-loop driver (for a GPU one, say) touches only this module.
+loop driver (for a GPU one, say) touches only this module. The per-cell or
+per-row functions of the hottest loops (multigrid rows, the CIP sweep point,
+the viscous cell) use :func:`plane_kernel` instead, which inlines them into
+the driver (2-10x faster loops, measured; see its comment).
 """
 from __future__ import annotations
 
