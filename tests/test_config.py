@@ -125,7 +125,9 @@ def test_round_trip_builtin(name):
 
 
 def test_round_trip_rich_case(tmp_path):
-    case = load_case("dam-break", ["boundaries.x_low.type=inflow", "boundaries.x_low.table=[[0, 0, 0], [1, 0.5, 0]]",
+    # an open boundary needs the dam-break case's closed-tank volume correction off
+    case = load_case("dam-break", ["numerics.phi_volume_correction=false",
+                                   "boundaries.x_low.type=inflow", "boundaries.x_low.table=[[0, 0, 0], [1, 0.5, 0]]",
                                    "boundaries.x_high.type=outflow", "boundaries.x_high.pressure=12.5",
                                    'regions.1.phase="gas"', 'regions.1.shape="circle"',
                                    "regions.1.center=[0.02, 0.05]", "regions.1.radius=0.01",
@@ -140,6 +142,7 @@ def test_round_trip_rich_case(tmp_path):
 
 def test_overrides():
     case = load_case("dam-break", ["fluids.1.density=998", "boundaries.y_high.type=outflow", "time.end=0.01",
+                                   "numerics.phi_volume_correction=false",
                                    "numerics.les=false", 'name="dam-small"', "expected_runtime=two seconds"])
     assert case.fluids[1].density == 998.0
     assert case.boundaries.y_high.type == "outflow" and case.boundaries.y_high.pressure == 0.0

@@ -448,3 +448,47 @@ def test_model_thinc_conserves_the_liquid_in_a_closed_tank():
     np.testing.assert_allclose(model.phi_liquid_gradient[(slice(None),) + model.grid.interior()],
                                central_gradient(model.phi_liquid, model.grid.dx, *model.grid.bounds(),
                                                 model.grid.sz)[(slice(None),) + model.grid.interior()], atol=1e-9)
+
+
+def test_volume_correction_restores_the_sum_on_interface_cells_only():
+    """restore_liquid_volume: sum(phi) reaches the target exactly, pure cells (0 or 1) keep their value,
+    phi stays in [0, 1]; a change beyond |delta| = 1 is applied only in part."""
+    from hydroelastic.fluid.volume_correction import restore_liquid_volume
+
+    rng = np.random.default_rng(5)
+    phi = np.zeros((12, 10, 1))
+    phi[:6] = 1.0
+    phi[5:8] = rng.uniform(0.0, 1.0, (3, 10, 1))
+    interior = (slice(1, 11), slice(1, 9), slice(0, 1))
+    pure = (phi[interior] == 0.0) | (phi[interior] == 1.0)
+    before = phi.copy()
+    target = float(np.sum(phi[interior])) + 0.37
+    applied = restore_liquid_volume(phi, interior, target)
+    assert applied == pytest.approx(0.37, rel=1e-12)
+    assert np.sum(phi[interior]) == pytest.approx(target, rel=1e-14)
+    assert np.array_equal(phi[interior][pure], before[interior][pure])
+    assert np.array_equal(phi[0], before[0])  # outside the interior
+    assert phi.min() >= 0.0 and phi.max() <= 1.0
+    huge = float(np.sum(phi[interior])) - 100.0  # more than the interface can give: delta = -1
+    restore_liquid_volume(phi, interior, huge)
+    assert phi.min() >= 0.0 and np.sum(phi[interior]) > huge
+
+
+def test_model_cip_with_the_volume_correction_conserves_the_liquid_in_a_closed_tank():
+    """The dam-break case through Model.step with CIP: numerics.phi_volume_correction holds sum(phi) to
+    round-off, where the clipped CIP alone changes it by more than 1e-4 over the same 30 steps."""
+    from hydroelastic.cases.builder import build_model
+    from hydroelastic.io.case_loader import load_case
+
+    drift = {}
+    for on in (False, True):
+        case = load_case("dam-break", ["grid.dx=0.005715", f"numerics.phi_volume_correction={str(on).lower()}"])
+        model = build_model(case)
+        v0 = model.liquid_volume()
+        for _ in range(30):
+            model.step(model.stable_dt(0.5, 1e-3))
+        phi = model.phi_liquid[model.grid.interior()]
+        assert phi.min() >= 0.0 and phi.max() <= 1.0
+        drift[on] = abs(model.liquid_volume() / v0 - 1.0)
+    assert drift[True] < 1e-12
+    assert drift[False] > 1e-4

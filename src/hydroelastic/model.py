@@ -23,6 +23,7 @@ from .fluid.phases import PhaseProperties, compressibility, mixture_properties
 from .fluid.poisson import make_solver
 from .fluid.pressure import ProjectionInfo, project, subtract_pressure_gradient
 from .fluid.viscosity import add_smagorinsky_viscosity, add_viscous_acceleration
+from .fluid.volume_correction import restore_liquid_volume
 from .grid.boundary import BoundaryConditions, fill_scalar_halos, fill_velocity_halos
 from .grid.staggered import CENTRE, FACES, StaggeredGrid
 from .operators.staggered_ops import velocity_faces_to_location
@@ -65,6 +66,9 @@ class Numerics:
     #: so the result does not depend on it
     solid_threads: int | None = None
     phi_scheme: str = "cip"                 # advection of phi_liquid: "cip" (M3, clipped) or "thinc" (fluid/thinc.py)
+    #: after each CIP step of phi put the step's change of sum(phi) back on the interface cells
+    #: (fluid/volume_correction.py; closed domains; THINC conserves by itself and ignores it)
+    phi_volume_correction: bool = False
 
 
 class _PhaseClock:
@@ -343,8 +347,12 @@ class Model:
             self.phi_liquid_gradient[:] = cip.central_gradient(self.phi_liquid, g.dx, lo, hi, g.sz)
         else:
             a = self._advecting[3]
+            interior = g.interior()
+            before = float(np.sum(self.phi_liquid[interior])) if self.numerics.phi_volume_correction else 0.0
             cip.cip_advect(self.phi_liquid, self.phi_liquid_gradient, a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
                            clip_range=(0.0, 1.0), reverse=reverse)
+            if self.numerics.phi_volume_correction:
+                restore_liquid_volume(self.phi_liquid, interior, before)
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             a = self._advecting[c]

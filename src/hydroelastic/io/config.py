@@ -295,6 +295,11 @@ class Numerics(_Model):
         "value at the start, taken from the cells no particle supports (a volume-neutral variant of M2, "
         "interface/correction.py; closed domains only: no inflow or outflow); \"none\": M2 as METHOD.md writes "
         "it, which only adds liquid")
+    phi_volume_correction: bool = _field(False, unit="", doc="after each CIP step of the liquid fraction, put "
+                                         "the step's change of the liquid volume back on the interface cells, "
+                                         "in proportion to phi (1 - phi) (fluid/volume_correction.py: the clip "
+                                         "to [0, 1] is not conservative); closed domains only: no inflow or "
+                                         "outflow; phi_scheme \"thinc\" conserves by itself and ignores it")
     body_slip: bool = _field(False, unit="", doc="bodies impose only their normal velocity outside their "
                              "phi_3 = 1/2 surface, so the fluid slips past them (for flows whose boundary layer "
                              "is far thinner than a cell: the no-slip blend over the smeared footprint gives a "
@@ -500,12 +505,14 @@ class Case(_Model):
             problems.append(("time.max_dt", t.max_dt, f"exceeds the gravity-wave limit sqrt(dx / g) = "
                              f"{math.sqrt(dx / g):.3g} s of this grid with time.adaptive = false: the run can "
                              "never be stable; lower time.max_dt or set time.adaptive = true"))
-        if self.numerics.particle_conservation == "enclosed":
-            open_faces = [f for f in FACES
-                          if getattr(getattr(self.boundaries, f, None), "type", "wall") in ("inflow", "outflow")]
-            if open_faces:
-                problems.append(("numerics.particle_conservation", "enclosed", "holds the liquid volume of a "
-                                 f"closed domain, but {', '.join(open_faces)} let fluid in or out; use \"none\""))
+        open_faces = [f for f in FACES
+                      if getattr(getattr(self.boundaries, f, None), "type", "wall") in ("inflow", "outflow")]
+        if self.numerics.particle_conservation == "enclosed" and open_faces:
+            problems.append(("numerics.particle_conservation", "enclosed", "holds the liquid volume of a "
+                             f"closed domain, but {', '.join(open_faces)} let fluid in or out; use \"none\""))
+        if self.numerics.phi_volume_correction and open_faces:
+            problems.append(("numerics.phi_volume_correction", True, "holds the liquid volume of a closed "
+                             f"domain, but {', '.join(open_faces)} let fluid in or out; set it to false"))
         if self.numerics.phi_scheme == "thinc":
             for key, value in (("time.cfl", t.cfl), ("time.gas_cfl", t.gas_cfl)):
                 if value is not None and value > 0.5:

@@ -2,7 +2,9 @@
 
 Quick: a / 10 to T = 3.05 with the case's default phi scheme. Full: a / 20, a / 40 and a / 40 with
 free-surface particles to T = 6, each with ``numerics.phi_scheme`` "cip" and "thinc" (metric names
-end in the scheme). Measured numbers: docs/architecture.md, "Liquid fraction advection".
+end in the scheme). The case holds the liquid volume through the CIP clip
+(``numerics.phi_volume_correction``; THINC conserves by itself). Measured numbers:
+docs/architecture.md, "Liquid fraction advection".
 """
 from __future__ import annotations
 

@@ -1,0 +1,30 @@
+"""Liquid volume held through the clipped CIP step of phi (``numerics.phi_volume_correction``).
+
+M3 advects phi_liquid in non-conservative form and clips it to [0, 1]; in a closed domain the
+exact flow keeps the liquid volume sum(phi) dV, but each clip and the smearing of thin
+structures change it (the 2D dam break at a / 40: 0.59 % by T = 6). After each CIP step of
+phi this puts the step's change back on the interface cells, in proportion to phi (1 - phi),
+the weight of a global mass correction (as level-set codes use it): pure cells keep their
+value, phi stays in [0, 1], and the correction per cell is second order in the change.
+Closed domains only (no inflow or outflow faces), where the volume has no other way to move.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def restore_liquid_volume(phi: np.ndarray, interior: tuple, target: float) -> float:
+    """Shift phi (1) on the interface cells of ``interior`` so that sum(phi) there equals target (1 * cells).
+
+    Returns the change of sum(phi) applied (cells). The shift is delta * phi (1 - phi) with |delta|
+    at most 1, which keeps phi in [0, 1]; a change too large for that is applied only in part.
+    """
+    inner = phi[interior]
+    missing = target - float(np.sum(inner))
+    weight = inner * (1.0 - inner)
+    total = float(np.sum(weight))
+    if total <= 0.0 or missing == 0.0:
+        return 0.0
+    delta = max(-1.0, min(1.0, missing / total))
+    inner += delta * weight
+    return delta * total
