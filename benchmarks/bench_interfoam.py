@@ -24,9 +24,12 @@ and 192; both codes get the same N x N cells):
 * **hydroelastic**: the built-in ``dam-break`` case with the same box, grid, column, fluids
   (air viscosity 1.48e-5 Pa s, density 1.0) and end time, run by ``run_case`` as the CLI does
   (series every 2 ms, no field files, no figures; one thread, since ``run`` uses one below
-  250,000 cells).  Its numerics are the case's: CFL 0.25, max dt 1 ms, compressible air
-  (c = 340 m/s), Smagorinsky LES, **free-slip walls on all four sides** (the tank is closed;
-  interFoam: no-slip walls and an open top), no surface tension.  A short run on a 32 x 32
+  250,000 cells).  Its numerics are the case's: CFL 0.5 next to the water and 0.9 in pure
+  air, max dt 1 ms, the closed-tank volume correction of phi, compressible air (c = 340 m/s),
+  Smagorinsky LES; **no-slip left, right and bottom walls, as the tutorial's**, and a closed
+  free-slip lid where the tutorial's top is open (until 2026-12-18 session 6: free-slip walls
+  on all four sides, whose front ran 1-3 points further ahead than interFoam's); no surface
+  tension.  A short run on a 32 x 32
   grid first compiles (or loads) the Numba kernels, so compilation is not timed.
 
 Both fronts are measured the same way: the liquid fraction along the bottom row of cells,
@@ -271,6 +274,10 @@ def our_case(n: int, end: float, particles: bool = False):
         else:
             fluid["density"], fluid["viscosity"] = 1000.0, 1.0e-3  # nu 1e-6 m^2/s
     data["regions"] = [{"phase": "liquid", "shape": "box", "lower": [0.0, 0.0], "upper": [A, HEIGHT]}]
+    # the tutorial's walls: leftWall, rightWall and lowerWall are no-slip (the top stays a closed
+    # free-slip lid here, where the tutorial's is open: 2a of compressible air above the column)
+    for face in ("x_low", "x_high", "y_low"):
+        data["boundaries"][face] = {"type": "wall", "slip": False}
     data["probes"] = [{"name": "front", "quantity": "liquid_front", "point": [0.0, 0.5 * BOX / n]},
                       {"name": "liquid_volume", "quantity": "liquid_volume"}]
     out = data.setdefault("output", {})
