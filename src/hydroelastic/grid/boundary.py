@@ -109,15 +109,15 @@ _MODE = {"even": 0, "odd": 1, "copy": 2, "periodic": 3}
 
 
 @serial_kernel
-def _set_plane(a, axis, dst, src):
-    """a[dst] = a[src] on the planes normal to axis (3D array)."""
+def _set_plane(a, axis, dst, src, odd, val):
+    """a[dst] = a[src] on the planes normal to axis (3D array); odd: a[dst] = 2 val - a[src]."""
     n0, n1, n2 = a.shape
     for i in range(n0 if axis != 0 else 1):
         for j in range(n1 if axis != 1 else 1):
             for k in range(n2 if axis != 2 else 1):
                 di, dj, dk = (dst if axis == 0 else i), (dst if axis == 1 else j), (dst if axis == 2 else k)
                 si, sj, sk = (src if axis == 0 else i), (src if axis == 1 else j), (src if axis == 2 else k)
-                a[di, dj, dk] = a[si, sj, sk]
+                a[di, dj, dk] = 2.0 * val - a[si, sj, sk] if odd else a[si, sj, sk]
 
 
 @serial_kernel
@@ -126,7 +126,7 @@ def _fill_axis_3d(a, axis, g, n, on_axis, mode0, mode1, val0, val1):
     if on_axis:
         first, last = g, g + n
         if mode1 == 3:
-            _set_plane(a, axis, last, first)
+            _set_plane(a, axis, last, first, False, 0.0)
         for side in range(2):
             mode, val = (mode0, val0) if side == 0 else (mode1, val1)
             for m in range(1, g + 1):
@@ -151,25 +151,13 @@ def _fill_axis_3d(a, axis, g, n, on_axis, mode0, mode1, val0, val1):
 def _halo_value(a, axis, mode, val, dst, src, wrap, b):
     """One halo plane dst from its mode: periodic wrap, odd 2 val - a[src], even a[src], copy a[b]."""
     if mode == 3:
-        _set_plane(a, axis, dst, wrap)
+        _set_plane(a, axis, dst, wrap, False, 0.0)
     elif mode == 1:
-        _set_odd(a, axis, dst, src, val)
+        _set_plane(a, axis, dst, src, True, val)
     elif mode == 0:
-        _set_plane(a, axis, dst, src)
+        _set_plane(a, axis, dst, src, False, 0.0)
     else:
-        _set_plane(a, axis, dst, b)
-
-
-@serial_kernel
-def _set_odd(a, axis, dst, src, val):
-    """a[dst] = 2 val - a[src] on the planes normal to axis (the odd reflection about val)."""
-    n0, n1, n2 = a.shape
-    for i in range(n0 if axis != 0 else 1):
-        for j in range(n1 if axis != 1 else 1):
-            for k in range(n2 if axis != 2 else 1):
-                di, dj, dk = (dst if axis == 0 else i), (dst if axis == 1 else j), (dst if axis == 2 else k)
-                si, sj, sk = (src if axis == 0 else i), (src if axis == 1 else j), (src if axis == 2 else k)
-                a[di, dj, dk] = 2.0 * val - a[si, sj, sk]
+        _set_plane(a, axis, dst, b, False, 0.0)
 
 
 def _fill_axis(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, modes, values) -> None:
