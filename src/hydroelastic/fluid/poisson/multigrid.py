@@ -47,7 +47,8 @@ import numpy as np
 from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, plane_kernel, prange, serial_kernel
 
 from .operator import (apply_flat, check_shapes, fill_diagonal,
-                       fill_fine_coefficients, is_singular, neighbour_sum, parse_bc, threaded)
+                       fill_fine_coefficients, is_singular, neighbour_sum, neighbour_sum_2d, parse_bc,
+                       threaded)
 
 # Columns of the per-level integer table ``lv``.
 NX, NY, NZ, OFF, CXF, CYF, CZF, SPLIT, CONFLICT, SIDE = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
@@ -155,24 +156,18 @@ def first_red_pass(u, f, invd, nx, ny, nz, par):
 # --------------------------------------------------------------------------
 @plane_kernel
 def _restrict_plane_2d(u, f, cw, cs, diag, fc, I, nx, ny, nyc, cxf, cyf, w):
-    """2D (nz == 1) coarse plane I of restrict_residual, the same sums in the same order without
-    the length-1 k loops and the per-cell neighbour_sum call (3-4x faster, measured)."""
+    """2D (nz == 1) coarse plane I of restrict_residual: the same sums in the same order without
+    the length-1 k loops."""
     for J in range(nyc):
         s = 0.0
         for a in range(1 + cxf):
             i = (I << cxf) + a
             if i < nx:
-                base = i * ny
-                bm = base - ny if i > 0 else base + (nx - 1) * ny
-                bp = base + ny if i < nx - 1 else base - (nx - 1) * ny
                 for b in range(1 + cyf):
                     j = (J << cyf) + b
                     if j < ny:
-                        c = base + j
-                        jm = c - 1 if j > 0 else c + ny - 1
-                        jp = c + 1 if j < ny - 1 else c - ny + 1
-                        s += f[c] - diag[c] * u[c] + (cw[c] * u[bm + j] + cw[bp + j] * u[bp + j]
-                                                      + cs[c] * u[jm] + cs[jp] * u[jp])
+                        c = i * ny + j
+                        s += f[c] - diag[c] * u[c] + neighbour_sum_2d(u, cw, cs, i, j, nx, ny)
         fc[I * nyc + J] = s * w
 
 
