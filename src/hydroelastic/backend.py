@@ -31,6 +31,12 @@ FASTMATH = os.environ.get("HYDROELASTIC_FASTMATH", "0") in ("1", "true", "yes")
 
 prange = numba.prange
 
+#: Cast of a prange index passed to a cell kernel. Numba types a parallel loop twice, first with
+#: the index an int64 and then, in the threaded body, a uint64: a kernel given the raw index is
+#: compiled twice (measured: 18 kernels of the cylinder-entry case). Cast, it is compiled once,
+#: for the uint64 index the threads run with; a serial twin of the loop casts its index too.
+loop_index = numba.uint64
+
 #: Runs on fewer cells than this use one thread unless ``numerics.threads`` says otherwise. Measured
 #: on 2 vCPUs (benchmarks/README.md): a 400 x 300 step takes 0.145 s on one thread and 0.245 s on
 #: two (the multigrid launches hundreds of short parallel loops per solve), while 128^3 takes

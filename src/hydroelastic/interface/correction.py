@@ -98,7 +98,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange, serial_kernel
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange, serial_kernel
 from ..grid.staggered import StaggeredGrid
 from .levelset import enclosed_volume, signed_distance_band, storage_origin
 from .particles import FreeSurfaceParticles
@@ -175,7 +175,7 @@ def _pairs_kernel(pos, radius, phi_p, phi, dgrid, floor_slope, cells, values, ox
                   h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2):
     """(cell, P) pairs of every particle (each particle writes its own slots: no race)."""
     for n in prange(pos.shape[0]):
-        _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, n, cells, values, ox, oy, oz, dx, sz, reach,
+        _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, loop_index(n), cells, values, ox, oy, oz, dx, sz, reach,
                         kernel, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2)
 
 

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange, serial_kernel
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange, serial_kernel
 from ..grid.staggered import CENTRE, StaggeredGrid
 
 
@@ -139,7 +139,7 @@ def _surface_point(phi, i, j, k, ox, oy, oz, dx, sz, out, m):
 def _surface_points_kernel(phi, cells, out, ox, oy, oz, dx, sz):
     """Surface point of every interface cell (rows of cells: storage i, j, k) into out (M, 7)."""
     for m in prange(cells.shape[0]):
-        _surface_point(phi, cells[m, 0], cells[m, 1], cells[m, 2], ox, oy, oz, dx, sz, out, m)
+        _surface_point(phi, cells[m, 0], cells[m, 1], cells[m, 2], ox, oy, oz, dx, sz, out, loop_index(m))
 
 
 @serial_kernel

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange
 from ..grid.staggered import FACES, StaggeredGrid
 from .levelset import InterfaceBand, enclosed_volume, signed_distance_band, storage_origin, trilinear
 
@@ -69,7 +69,7 @@ def _rk4_particle(pos, n, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz)
 def _rk4_kernel(pos, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz):
     """RK4 step of every particle (rows of pos, m) in place."""
     for n in prange(pos.shape[0]):
-        _rk4_particle(pos, n, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz)
+        _rk4_particle(pos, loop_index(n), u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz)
 
 
 @loop_driver

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange
 
 #: Support radius in units of h.
 SUPPORT = 2.0
@@ -216,7 +216,7 @@ def _gradient_particle(a, x, v, vol, offsets, nbrs, mask, h, corrected, L, B, wo
 @loop_driver
 def _gradients(x, v, vol, offsets, nbrs, mask, h, corrected, L, B, work, dims):
     for a in prange(x.shape[0]):
-        _gradient_particle(a, x, v, vol, offsets, nbrs, mask, h, corrected, L, B, work, dims)
+        _gradient_particle(loop_index(a), x, v, vol, offsets, nbrs, mask, h, corrected, L, B, work, dims)
 
 
 #: The "every pair" mask of the pair loops (an empty uint8 array).

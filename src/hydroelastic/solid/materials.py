@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange
 
 #: Failure criteria a material may carry (METHOD.md section 4, fracture).
 FAILURE_KINDS = ("max-principal-strain", "plastic-strain")
@@ -163,7 +163,7 @@ def _radial_return_particle(S, eps_p, a, dim, G, sigma_y, H):
 def _radial_return_all(S, eps_p, G, sigma_y, H):
     dim = S.shape[1]
     for a in prange(S.shape[0]):
-        _radial_return_particle(S, eps_p, a, dim, G, sigma_y, H)
+        _radial_return_particle(S, eps_p, loop_index(a), dim, G, sigma_y, H)
 
 
 def radial_return(deviatoric_stress: np.ndarray, plastic_strain: np.ndarray, material: Material) -> None:

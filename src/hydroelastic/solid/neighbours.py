@@ -12,9 +12,10 @@ for a solid (whose particles keep their neighbours) is rarely.
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange, serial_kernel
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange, serial_kernel
 
 
 @serial_kernel
@@ -71,14 +72,15 @@ def _visit(a, x, cells, dims, start, order, r2, out, write_at):
 @loop_driver
 def _count(x, cells, dims, start, order, r2, counts):
     dummy = np.empty(0, dtype=np.int64)
+    count_only = numba.int64(-1)  # typed, not the literal -1: _fill's call then shares the compile
     for a in prange(x.shape[0]):
-        counts[a] = _visit(a, x, cells, dims, start, order, r2, dummy, -1)
+        counts[a] = _visit(loop_index(a), x, cells, dims, start, order, r2, dummy, count_only)
 
 
 @loop_driver
 def _fill(x, cells, dims, start, order, r2, offsets, indices):
     for a in prange(x.shape[0]):
-        _visit(a, x, cells, dims, start, order, r2, indices, offsets[a])
+        _visit(loop_index(a), x, cells, dims, start, order, r2, indices, offsets[a])
 
 
 def neighbour_list(positions: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:

@@ -73,7 +73,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange
 from .kernels import NO_MASK, SUPPORT, _dwdr, _gradients, _w, dimension_token, kernel
 from .materials import Material, _radial_return_particle
 from .neighbours import NeighbourList
@@ -166,29 +166,38 @@ def _stress_particle(a, L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, ep
 @loop_driver
 def _stresses(L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, eps_as, T, R, P, work, dims):
     for a in prange(L.shape[0]):
-        _stress_particle(a, L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, eps_as, T, R, P, work, dims)
+        _stress_particle(loop_index(a), L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, eps_as, T, R, P, work, dims)
 
 
 @cell_kernel
-def _bt_dot(B, a, j, g, d):
-    # component j of B[a]^T g (0 beyond the dimension)
-    if j >= d:
-        return 0.0
-    acc = 0.0
+def _bt_vec(B, a, g, d):
+    # B[a]^T g, three components (0 beyond the dimension). One call for the vector, not one per
+    # literal component index: those were six compiles of each helper (measured)
+    c0 = c1 = c2 = 0.0
     for k in range(d):
-        acc += B[a, k, j] * g[k]
-    return acc
+        c0 += B[a, k, 0] * g[k]
+    if d > 1:
+        for k in range(d):
+            c1 += B[a, k, 1] * g[k]
+    if d > 2:
+        for k in range(d):
+            c2 += B[a, k, 2] * g[k]
+    return c0, c1, c2
 
 
 @cell_kernel
-def _row_dot(M, a, i, g, d):
-    # component i of M[a] g (0 beyond the dimension)
-    if i >= d:
-        return 0.0
-    acc = 0.0
+def _mat_vec(M, a, g, d):
+    # M[a] g, three components (0 beyond the dimension)
+    c0 = c1 = c2 = 0.0
     for j in range(d):
-        acc += M[a, i, j] * g[j]
-    return acc
+        c0 += M[a, 0, j] * g[j]
+    if d > 1:
+        for j in range(d):
+            c1 += M[a, 1, j] * g[j]
+    if d > 2:
+        for j in range(d):
+            c2 += M[a, 2, j] * g[j]
+    return c0, c1, c2
 
 
 @cell_kernel
@@ -231,30 +240,33 @@ def _acceleration_particle(a, x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0,
         s1 += g[1]
         s2 += g[2]
         # corrected gradient B_b^T grad W of b: the dual of the corrected velocity gradient
-        gb = (_bt_dot(B, b, 0, g, d), _bt_dot(B, b, 1, g, d), _bt_dot(B, b, 2, g, d))
+        gb = _bt_vec(B, b, g, d)
         r0 = r1 = r2 = 0.0  # artificial stress; off, R is zero and its loads are skipped
         if w_spacing > 0.0:
             fn = (_w(r, h, d) / w_spacing) ** n_as
             q0 += fn * g[0]
             q1 += fn * g[1]
             q2 += fn * g[2]
-            r0, r1, r2 = fn * _row_dot(R, b, 0, g, d), fn * _row_dot(R, b, 1, g, d), fn * _row_dot(R, b, 2, g, d)
-        a0 += _row_dot(T, b, 0, gb, d) + r0 - visc * g[0]
-        a1 += _row_dot(T, b, 1, gb, d) + r1 - visc * g[1]
-        a2 += _row_dot(T, b, 2, gb, d) + r2 - visc * g[2]
+            rb = _mat_vec(R, b, g, d)
+            r0, r1, r2 = fn * rb[0], fn * rb[1], fn * rb[2]
+        tb = _mat_vec(T, b, gb, d)
+        a0 += tb[0] + r0 - visc * g[0]
+        a1 += tb[1] + r1 - visc * g[1]
+        a2 += tb[2] + r2 - visc * g[2]
     sv = (s0, s1, s2)
     qv = (q0, q1, q2)
-    ga = (_bt_dot(B, a, 0, sv, d), _bt_dot(B, a, 1, sv, d), _bt_dot(B, a, 2, sv, d))
-    acc[a, 0] = a0 + _row_dot(T, a, 0, ga, d) + _row_dot(R, a, 0, qv, d)
-    acc[a, 1] = a1 + _row_dot(T, a, 1, ga, d) + _row_dot(R, a, 1, qv, d)
+    ta = _mat_vec(T, a, _bt_vec(B, a, sv, d), d)
+    ra = _mat_vec(R, a, qv, d)
+    acc[a, 0] = a0 + ta[0] + ra[0]
+    acc[a, 1] = a1 + ta[1] + ra[1]
     if d == 3:
-        acc[a, 2] = a2 + _row_dot(T, a, 2, ga, d) + _row_dot(R, a, 2, qv, d)
+        acc[a, 2] = a2 + ta[2] + ra[2]
 
 
 @loop_driver
 def _accelerations(x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0, alpha, beta, w_spacing, n_as, acc, dims):
     for a in prange(x.shape[0]):
-        _acceleration_particle(a, x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0, alpha, beta, w_spacing, n_as,
+        _acceleration_particle(loop_index(a), x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0, alpha, beta, w_spacing, n_as,
                                acc, dims)
 
 
@@ -277,9 +289,10 @@ def _hourglass_particle(a, x, F, vector, penalty, m, offsets, nbrs, mask, acc, d
         if penalty[s] == 0.0 or r == 0.0:
             continue
         # ((F_a + F_b) X_ab - 2 x_ab) . x_ab / r: the two particles' affine predictions against the pair
-        p0 = _row_dot(F, a, 0, R, d) + _row_dot(F, b, 0, R, d) - 2.0 * r0
-        p1 = _row_dot(F, a, 1, R, d) + _row_dot(F, b, 1, R, d) - 2.0 * r1
-        p2 = _row_dot(F, a, 2, R, d) + _row_dot(F, b, 2, R, d) - 2.0 * r2
+        fa, fb = _mat_vec(F, a, R, d), _mat_vec(F, b, R, d)
+        p0 = fa[0] + fb[0] - 2.0 * r0
+        p1 = fa[1] + fb[1] - 2.0 * r1
+        p2 = fa[2] + fb[2] - 2.0 * r2
         err = (p0 * r0 + p1 * r1 + p2 * r2) / r
         # err > 0: the pair is closer than its neighbourhood's affine motion predicts; push a away from b
         scale = penalty[s] * err / r
@@ -295,7 +308,7 @@ def _hourglass_particle(a, x, F, vector, penalty, m, offsets, nbrs, mask, acc, d
 @loop_driver
 def _hourglass(x, F, vector, penalty, m, offsets, nbrs, mask, acc, dims):
     for a in prange(x.shape[0]):
-        _hourglass_particle(a, x, F, vector, penalty, m, offsets, nbrs, mask, acc, dims)
+        _hourglass_particle(loop_index(a), x, F, vector, penalty, m, offsets, nbrs, mask, acc, dims)
 
 
 @loop_driver

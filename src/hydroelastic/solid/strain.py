@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange
 from .kernels import NO_MASK, SUPPORT, _dwdr, _w, corrected_gradient, dimension_token
 from .neighbours import neighbour_list
 from .particles import ParticleSet
@@ -78,7 +78,7 @@ def _bond_terms_particle(a, X, vol0, offsets, nbrs, h, coefficient, gradient, ve
 @loop_driver
 def _bond_terms(X, vol0, offsets, nbrs, h, coefficient, gradient, vector, penalty, dims):
     for a in prange(X.shape[0]):
-        _bond_terms_particle(a, X, vol0, offsets, nbrs, h, coefficient, gradient, vector, penalty, dims)
+        _bond_terms_particle(loop_index(a), X, vol0, offsets, nbrs, h, coefficient, gradient, vector, penalty, dims)
 
 
 @cell_kernel
@@ -117,7 +117,7 @@ def _deformation_particle(a, x, offsets, nbrs, mask, gradient, B0, F, dims):
 @loop_driver
 def _deformation_gradients(x, offsets, nbrs, mask, gradient, B0, F, dims):
     for a in prange(x.shape[0]):
-        _deformation_particle(a, x, offsets, nbrs, mask, gradient, B0, F, dims)
+        _deformation_particle(loop_index(a), x, offsets, nbrs, mask, gradient, B0, F, dims)
 
 
 class BondGeometry:

@@ -44,7 +44,7 @@ import time
 import numba
 import numpy as np
 
-from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, plane_kernel, prange, serial_kernel
+from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, loop_index, plane_kernel, prange, serial_kernel
 
 from .operator import (apply_flat, check_shapes, fill_diagonal,
                        fill_fine_coefficients, is_singular, neighbour_sum, neighbour_sum_2d, parse_bc,
@@ -114,10 +114,10 @@ def colour_pass(u, f, cw, cs, cb, invd, nx, ny, nz, colour, reverse, split, thre
         _gs_plane(u, f, cw, cs, cb, invd, nx - 1, nx, ny, nz, colour, reverse, threed)
     if threaded(nx * ny * nz, par):
         for i in prange(npar):
-            _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed)
+            _gs_plane(u, f, cw, cs, cb, invd, loop_index(i), nx, ny, nz, colour, reverse, threed)
     else:
         for i in range(npar):
-            _gs_plane(u, f, cw, cs, cb, invd, i, nx, ny, nz, colour, reverse, threed)
+            _gs_plane(u, f, cw, cs, cb, invd, loop_index(i), nx, ny, nz, colour, reverse, threed)
     if split and not reverse:
         _gs_plane(u, f, cw, cs, cb, invd, nx - 1, nx, ny, nz, colour, reverse, threed)
 
@@ -145,10 +145,10 @@ def first_red_pass(u, f, invd, nx, ny, nz, par):
     """Red pass from a zero guess (red u = f/d, black u = 0), no read of u."""
     if threaded(nx * ny * nz, par):
         for i in prange(nx):
-            _init_plane(u, f, invd, i, ny, nz)
+            _init_plane(u, f, invd, loop_index(i), ny, nz)
     else:
         for i in range(nx):
-            _init_plane(u, f, invd, i, ny, nz)
+            _init_plane(u, f, invd, loop_index(i), ny, nz)
 
 
 # --------------------------------------------------------------------------
@@ -206,10 +206,10 @@ def restrict_residual(u, f, cw, cs, cb, diag, fc, nx, ny, nz, nxc, nyc, nzc, cxf
     w = 1.0 / (1 << (cxf + cyf + czf))
     if threaded(nx * ny * nz, par):
         for I in prange(nxc):
-            _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
+            _restrict_plane(u, f, cw, cs, cb, diag, fc, loop_index(I), nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
     else:
         for I in range(nxc):
-            _restrict_plane(u, f, cw, cs, cb, diag, fc, I, nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
+            _restrict_plane(u, f, cw, cs, cb, diag, fc, loop_index(I), nx, ny, nz, nyc, nzc, cxf, cyf, czf, w, threed)
 
 
 @cell_kernel
@@ -236,10 +236,10 @@ def prolong_add(u, uc, nx, ny, nz, nyc, nzc, cxf, cyf, czf, omega, par):
     """u += omega * (piecewise-constant injection of the coarse correction uc)."""
     if threaded(nx * ny * nz, par):
         for i in prange(nx):
-            _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega)
+            _prolong_plane(u, uc, loop_index(i), ny, nz, nyc, nzc, cxf, cyf, czf, omega)
     else:
         for i in range(nx):
-            _prolong_plane(u, uc, i, ny, nz, nyc, nzc, cxf, cyf, czf, omega)
+            _prolong_plane(u, uc, loop_index(i), ny, nz, nyc, nzc, cxf, cyf, czf, omega)
 
 
 # --------------------------------------------------------------------------
@@ -405,6 +405,10 @@ def _dense_solve(Ainv, f, u):
 def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed, par):
     """ubuf[level 0] = M^-1 fbuf[level 0]: one symmetric V-cycle from a zero guess."""
     nlev = lv.shape[0]
+    # typed values, not literals: with literal arguments Numba compiles colour_pass once per
+    # (colour, direction), four copies of the smoother (20 s of a first run's compile, measured)
+    RED, BLACK = numba.int64(0), numba.int64(1)
+    FORWARD, BACKWARD = numba.boolean(False), numba.boolean(True)
     for lev in range(nlev - 1):
         nx, ny, nz, o = lv[lev, NX], lv[lev, NY], lv[lev, NZ], lv[lev, OFF]
         n = nx * ny * nz
@@ -418,8 +422,8 @@ def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed, par)
             else:
                 if sweep == 0:
                     u[:] = 0.0
-                colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, False, split, threed, par)
-            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, False, split, threed, par)
+                colour_pass(u, f, a, s, b, iv, nx, ny, nz, RED, FORWARD, split, threed, par)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, BLACK, FORWARD, split, threed, par)
         q = lv[lev + 1]
         nc = q[NX] * q[NY] * q[NZ]
         restrict_residual(u, f, a, s, b, d, fbuf[q[OFF]:q[OFF] + nc], nx, ny, nz,
@@ -439,8 +443,8 @@ def vcycle(lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, threed, par)
                     lv[lev, CXF], lv[lev, CYF], lv[lev, CZF], omega, par)
         split = lv[lev, SPLIT]
         for sweep in range(nu):  # exact adjoint of the pre-smoothing: black then red, reversed
-            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 1, True, split, threed, par)
-            colour_pass(u, f, a, s, b, iv, nx, ny, nz, 0, True, split, threed, par)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, BLACK, BACKWARD, split, threed, par)
+            colour_pass(u, f, a, s, b, iv, nx, ny, nz, RED, BACKWARD, split, threed, par)
 
 
 @loop_driver

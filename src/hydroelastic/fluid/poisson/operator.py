@@ -26,7 +26,7 @@ import numba
 import numpy as np
 import scipy.sparse as sp
 
-from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, plane_kernel, prange
+from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, loop_index, plane_kernel, prange
 
 _KINDS = ("neumann", "dirichlet", "periodic")
 
@@ -241,10 +241,10 @@ def apply_flat(u, out, cw, cs, cb, diag, nx, ny, nz, threed, par):
     dot = 0.0
     if threaded(nx * ny * nz, par):
         for i in prange(nx):
-            dot += _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed)
+            dot += _apply_plane(u, out, cw, cs, cb, diag, loop_index(i), nx, ny, nz, threed)
     else:
         for i in range(nx):
-            dot += _apply_plane(u, out, cw, cs, cb, diag, i, nx, ny, nz, threed)
+            dot += _apply_plane(u, out, cw, cs, cb, diag, loop_index(i), nx, ny, nz, threed)
     return dot
 
 
