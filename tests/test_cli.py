@@ -101,6 +101,30 @@ def test_run_calls_run_case_and_picks_fresh_dirs(capsys, fake_solver):
     assert "results in runs/hydrostatic-3" in out and "steps: 3" in out
 
 
+@pytest.mark.parametrize("cached, shown", [(False, True), (True, False), (None, False)])
+def test_run_says_when_the_kernels_are_compiled_first(capsys, fake_solver, monkeypatch, cached, shown):
+    # a first run spends a minute or two compiling before its first step: say so, once
+    import hydroelastic.backend
+    monkeypatch.setattr(hydroelastic.backend, "kernels_cached", lambda kernel=None: cached)
+    assert main(["run", "hydrostatic"]) == 0
+    assert ("compiling the numerical kernels" in capsys.readouterr().out) == shown
+    assert main(["run", "hydrostatic", "--quiet"]) == 0
+    assert "compiling" not in capsys.readouterr().out
+
+
+def test_kernels_cached_follows_numbas_cache_index(tmp_path, monkeypatch):
+    # a kernel defined in a fresh module has no cache entry until its first compile writes one
+    (tmp_path / "fresh_kernel_mod.py").write_text(
+        "import numba\n\n@numba.njit(cache=True)\ndef add_one(x):\n    return x + 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import fresh_kernel_mod
+    from hydroelastic.backend import kernels_cached
+    assert kernels_cached(fresh_kernel_mod.add_one) is False
+    assert fresh_kernel_mod.add_one(1) == 2
+    assert kernels_cached(fresh_kernel_mod.add_one) is True
+    assert kernels_cached(object()) is None  # not a cached Numba kernel: cannot tell
+
+
 def test_run_explicit_out(capsys, fake_solver, tmp_path):
     calls, _ = fake_solver
     assert main(["run", "lid-driven-cavity", "--out", str(tmp_path / "here"), "--quiet"]) == 0

@@ -294,6 +294,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         runtime = f", expected {case.expected_runtime}" if case.expected_runtime else ""
         verb = "resuming" if args.resume is not None else "running"
         print(f"{verb} {case.name}: {grid} cells, to t = {case.time.end:g} s{runtime}; output in {out}")
+        from hydroelastic.backend import kernels_cached
+        if kernels_cached() is False:
+            print("first run of this version here: compiling the numerical kernels before the first step "
+                  "(once; they are cached for later runs; 1.5-2 minutes on 2 cores)", flush=True)
     start = time.perf_counter()
     try:
         summary = run_case(case, out, progress=not args.quiet, resume=args.resume is not None)
