@@ -175,8 +175,8 @@ def _pairs_kernel(pos, radius, phi_p, phi, dgrid, floor_slope, cells, values, ox
                   h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2):
     """(cell, P) pairs of every particle (each particle writes its own slots: no race)."""
     for n in prange(pos.shape[0]):
-        _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, loop_index(n), cells, values, ox, oy, oz, dx, sz, reach,
-                        kernel, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2)
+        _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, loop_index(n), cells, values, ox, oy, oz, dx,
+                        sz, reach, kernel, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2)
 
 
 def escaped(grid: StaggeredGrid, particles: FreeSurfaceParticles, phi: np.ndarray):

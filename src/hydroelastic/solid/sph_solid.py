@@ -166,7 +166,8 @@ def _stress_particle(a, L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, ep
 @loop_driver
 def _stresses(L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, eps_as, T, R, P, work, dims):
     for a in prange(L.shape[0]):
-        _stress_particle(loop_index(a), L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, eps_as, T, R, P, work, dims)
+        _stress_particle(loop_index(a), L, S, rho, eps_p, failed, dt, G, K, rho0, sigma_y, H, eps_as, T, R, P, work,
+                         dims)
 
 
 @cell_kernel
@@ -266,8 +267,8 @@ def _acceleration_particle(a, x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0,
 @loop_driver
 def _accelerations(x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0, alpha, beta, w_spacing, n_as, acc, dims):
     for a in prange(x.shape[0]):
-        _acceleration_particle(loop_index(a), x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0, alpha, beta, w_spacing, n_as,
-                               acc, dims)
+        _acceleration_particle(loop_index(a), x, v, m, rho, T, R, B, offsets, nbrs, mask, h, c0, alpha, beta, w_spacing,
+                               n_as, acc, dims)
 
 
 @cell_kernel
