@@ -103,7 +103,7 @@ def main() -> None:
     print(f"\nfunctions compiled more than once (last run): {len(twice)}")
     for name, n in sorted(twice.items(), key=lambda kv: -last["own_s"][kv[0]])[:args.top]:
         print(f"  {n} x {last['own_s'][name]:6.1f} s  {name}")
-    print(f"slowest to compile (last run), s:")
+    print("slowest to compile (last run), s:")
     for name, s in sorted(last["own_s"].items(), key=lambda kv: -kv[1])[:args.top]:
         print(f"  {s:6.1f}  {name}")
     out = args.json or RESULTS / f"compile_{args.case}.json"
