@@ -292,9 +292,12 @@ def test_cylinder_entry_runs_through_the_cli_decelerates_and_rings(tmp_path):
     strains = np.column_stack([data[f"gauge{k}.strain"] for k in range(1, 13)])
     assert np.max(np.abs(strains)) > 1e-5   # the impact bends the ring (measured 1.5e-4)
     summary = json.loads((out / "summary.json").read_text())
-    # a clear peak near the ring's ovalling mode: PVC ring n = 2, 620 Hz in vacuo (thin-ring theory),
-    # lowered by the water it meets; measured ~600 Hz
-    assert 300.0 < summary["strain_dominant_frequency_hz"] < 800.0
+    # a clear peak at the ring's wet ovalling mode: the SPH ring alone rings at 594 Hz (n = 2); water on
+    # one side all round would lower that to 415 Hz (added-mass ratio 0.70, wet_ratio_theory), so a ring
+    # a little over half submerged lies between (measured 490-494 Hz to 0.04-0.05 s). The bounds leave
+    # 5 % below the fully wetted value for the 20 ms record's coarse spectrum; 305 Hz, what the film of
+    # compressible gas in the footprint gave before numerics.body_gas_compressible = false, fails.
+    assert 0.95 * 415.0 < summary["strain_dominant_frequency_hz"] < 594.0
     assert summary["solid_substeps_max"] > 10
     for name in ("ring_motion.png", "strain.png", "strain_spectrum.png", "ring_snapshots.png"):
         assert (out / "figures" / name).stat().st_size > 10_000
@@ -340,6 +343,9 @@ def test_presets_apply_and_the_command_line_wins():
     assert paper.numerics.free_surface_particles
     mixed = load_case("cylinder-entry", ["preset=paper", "time.end=0.01"])
     assert mixed.time.end == 0.01 and mixed.grid.dx == 0.003
+    # the quick preset rings at the ring's own frequency (docs/cases/cylinder-entry.md); the paper one not yet
+    assert (quick.time.max_dt, quick.numerics.body_gas_compressible) == (5e-5, False)
+    assert (paper.time.max_dt, paper.numerics.body_gas_compressible) == (2e-4, True)
 
 
 def test_body_slip_is_a_case_key_that_reaches_the_model():
@@ -350,9 +356,11 @@ def test_body_slip_is_a_case_key_that_reaches_the_model():
 
 def test_body_gas_compressible_is_a_case_key_that_reaches_the_model():
     from hydroelastic.cases.builder import build_model
-    assert build_model(load_case("cylinder-entry")).numerics.body_gas_compressible
-    key = "numerics.body_gas_compressible=false"
-    assert not build_model(load_case("cylinder-entry", [key])).numerics.body_gas_compressible
+    from hydroelastic.model import Numerics
+    assert Numerics().body_gas_compressible                 # the library default: C-CUP's term everywhere
+    assert not build_model(load_case("cylinder-entry")).numerics.body_gas_compressible  # the flagship's choice
+    key = "numerics.body_gas_compressible=true"
+    assert build_model(load_case("cylinder-entry", [key])).numerics.body_gas_compressible
 
 
 @pytest.mark.parametrize("three_d", [False, True])

@@ -154,7 +154,8 @@ ABOUT: dict[str, tuple[str, str, str]] = {
     "ring-in-air": (
         "The cylinder entry's ring ringing in air (coupling)",
         "cylinder-entry's PVC ring started in its n = 2 mode on the quick preset's 6 mm grid filled with air, "
-        "the fluid stepping 8 times per period: its frequency and its decay over four periods against the "
+        "as the preset runs it (the gas in its footprint's cells out of the compressibility term, the fluid "
+        "stepping 32 times per period): its frequency and its decay over four periods against the "
         "SPH ring alone. Air adds 0.25 % to the modal mass (0.13 % off the frequency), so the grid should "
         "change neither.",
         "The ring alone (SPH solid in vacuo) and the potential-flow added-mass ratio of a thin ring with air "

@@ -7,16 +7,18 @@ Two parts (``--part air``, ``--part entry``, default both); results under
   runs): the ring of ``cylinder-entry`` (R = 0.0675 m mid-wall, h = 15 mm, PVC, SPH spacing 3 mm)
   started in its n = 2 mode (radial speed 0.05 m/s cos 2 theta), six in-vacuo periods: alone
   (the SPH solid, no grid), and on the quick preset's 6 mm grid filled with air, compressible
-  (c = 340 m/s) and incompressible, the fluid stepping 8 or 32 times per period. Air adds about
+  (c = 340 m/s) and incompressible, the fluid stepping 8 or 32 times per period, and compressible
+  with ``numerics.body_gas_compressible = false`` (as the preset runs it since 2026-12-18). Air adds about
   0.25 % to the ring's modal mass (0.13 % off the frequency), so on the grid the ring should ring
   as in vacuo: same frequency, same decay. Reported: the frequency from the zero crossings and
   the amplitude over the last two periods against the first two.
-* **entry**: ``hydroelastic run cylinder-entry`` (quick preset, 0.05 s) with the gas compressible
-  at the preset's ``time.max_dt`` (2e-4 s) and at 5e-5 s, incompressible at 5e-5 s, and
-  compressible with ``numerics.body_gas_compressible = false`` at 5e-5 s: the dominant strain
-  frequency and the largest strain (``summary.json``), and gauge 1's history.
+* **entry**: ``hydroelastic run cylinder-entry`` (quick preset, its 0.04 s) as the preset runs it
+  (compressible air with ``numerics.body_gas_compressible = false``, ``time.max_dt`` 5e-5 s), and
+  with the footprint's gas compressible at 2e-4 s (the preset before 2026-12-18) and at 5e-5 s,
+  and all the air incompressible at 5e-5 s: the dominant strain frequency and the largest strain
+  (``summary.json``), and gauge 1's history.
 
-Run: ``python validation/ring_coupling_study.py`` (about 13 minutes on 2 cores).
+Run: ``python validation/ring_coupling_study.py`` (about 15 minutes on 2 cores).
 """
 from __future__ import annotations
 
@@ -39,30 +41,31 @@ def part_air() -> list[dict]:
     keep = ("medium", "steps_per_period", "frequency_hz", "amplitude_kept")
     rows = [pvc_ring_mode("vacuum", 32)]
     f0 = rows[0]["frequency_hz"]
-    for medium in ("air", "air-incompressible"):
+    for medium, footprint in (("air", True), ("air-incompressible", True), ("air", False)):
         for per in (8, 32):
-            rows.append(pvc_ring_mode(medium, per, f_guess=f0))
+            r = pvc_ring_mode(medium, per, f_guess=f0, body_gas_compressible=footprint)
+            r["medium"] = medium if footprint else "air, footprint gas incompressible"
+            rows.append(r)
     rows = [{k: r[k] for k in keep} for r in rows]
     for r in rows:
         how = ("SPH alone" if r["medium"] == "vacuum" else f"{r['steps_per_period']:2d} fluid steps per period")
-        print(f"{r['medium']:>18s}, {how:>25s}: {r['frequency_hz']:6.1f} Hz, amplitude over the last two periods"
+        print(f"{r['medium']:>34s}, {how:>25s}: {r['frequency_hz']:6.1f} Hz, amplitude over the last two periods"
               f" / the first two {r['amplitude_kept']:.3f}", flush=True)
     (OUT / "air.json").write_text(json.dumps(rows, indent=1))
     return rows
 
 
 ENTRY_RUNS = (  # (run folder, label, --set values)
-    ("entry-preset", "compressible, max_dt 2e-4 s (preset)", []),
-    ("entry-compressible-5e-5", "compressible, max_dt 5e-5 s", ["time.max_dt=5e-5"]),
-    ("entry-incompressible-5e-5", "incompressible, max_dt 5e-5 s",
-     ["time.max_dt=5e-5", "numerics.compressible_gas=false"]),
-    ("entry-footprint-gas-5e-5", "compressible, footprint's gas incompressible, max_dt 5e-5 s",
-     ["time.max_dt=5e-5", "numerics.body_gas_compressible=false"]),
+    ("entry-preset", "compressible, footprint's gas incompressible, max_dt 5e-5 s (preset)", []),
+    ("entry-old-preset", "compressible, max_dt 2e-4 s (the preset before 2026-12-18)",
+     ["numerics.body_gas_compressible=true", "time.max_dt=2e-4"]),
+    ("entry-compressible-5e-5", "compressible, max_dt 5e-5 s", ["numerics.body_gas_compressible=true"]),
+    ("entry-incompressible-5e-5", "incompressible, max_dt 5e-5 s", ["numerics.compressible_gas=false"]),
 )
 
 
 def part_entry() -> list[dict]:
-    """cylinder-entry (quick) under three gas/time-step settings; prints and returns the rows."""
+    """cylinder-entry (quick) under four gas/time-step settings; prints and returns the rows."""
     rows = []
     for folder, label, sets in ENTRY_RUNS:
         run_dir = OUT / folder

@@ -538,30 +538,38 @@ def ring_in_air(quick: bool) -> VerificationResult:
 
     Air adds 0.25 % to the ring's modal mass, 0.13 % off its frequency (potential flow, both sides:
     ``wet_ratio_theory`` with rho_f = 1.2 kg/m^3), so the grid must leave the ringing as the SPH
-    solid alone has it. The
-    quick version: the quick preset's 6 mm grid, the fluid stepping 8 times per period (the preset
-    steps 2e-4 s, 8.4 per period of 594 Hz). Measured 2026-12-18 (``validation/ring_coupling_study.py``):
-    in vacuo 594.4 Hz keeping 0.979 over four periods; compressible air 562.9 Hz keeping 0.225
-    (32 steps per period: 562.7 Hz, 0.352); incompressible 559.4 Hz, 0.453 (32: 561.0 Hz, 0.886).
-    The compressible gas in the cells the ring's footprint covers acts on the wall as a spring and a
-    dashpot: with ``numerics.body_gas_compressible = false`` (that gas out of C-CUP's term) the ring
-    keeps 0.450 at 8 steps per period, as with all the air incompressible; the rest of the loss goes
-    with the fluid step (0.886 at 32 steps per period), the 5.5 % lower frequency with the grid itself
-    (every variant, 559-563 Hz). See docs/cases/cylinder-entry.md, "Known limitation".
+    solid alone has it. The quick version runs the ring as cylinder-entry's quick preset does: its
+    6 mm grid, compressible air with ``numerics.body_gas_compressible = false``, the fluid stepping
+    32 times per period (the preset's 5e-5 s is 34 per period of 594 Hz).
+
+    Measured 2026-12-18 (``validation/ring_coupling_study.py``, and the quick version): in vacuo
+    594.4 Hz keeping 0.979 over four periods. Compressible air, as the preset ran before 2026-12-18
+    (2e-4 s, 8 steps per period): 562.9 Hz keeping 0.225 (32 steps per period: 562.7 Hz, 0.352):
+    the compressible gas in the cells the ring's footprint covers acts on the wall as a spring and
+    a dashpot. Incompressible air 559.4 Hz, 0.453 (32: 561.0 Hz, 0.886). With that gas out of
+    C-CUP's term, 0.450 at 8 steps per period and, at the preset's settings, 560.9 Hz keeping 0.882
+    (0.901 of the in-vacuo decay: the decay target met, barely). The 5.6 % lower frequency comes with
+    the grid itself, in every variant (559-563 Hz): it is what still fails here.
+    See docs/cases/cylinder-entry.md, "The ring's own ringing".
     """
     result = VerificationResult("ring-in-air")
     radius, thickness, _, _, rho, _ = PVC_RING
     vacuum = pvc_ring_mode("vacuum", 32)
-    cases = [("air", 8)] if quick else [("air", 8), ("air", 32), ("air-incompressible", 8), ("air-incompressible", 32)]
+    # (medium, fluid steps per period, body_gas_compressible); the first is cylinder-entry's quick preset
+    cases = [("air", 32, False)]
+    if not quick:
+        cases += [("air", 8, False), ("air", 8, True), ("air", 32, True), ("air-incompressible", 8, True),
+                  ("air-incompressible", 32, True)]
     theory = wet_ratio_theory(radius, thickness, rho_s=rho, rho_f=1.2)
-    for medium, per in cases:
-        r = pvc_ring_mode(medium, per, f_guess=vacuum["frequency_hz"])
-        tag = f"{medium}_{per}"
+    for medium, per, footprint_compressible in cases:
+        r = pvc_ring_mode(medium, per, f_guess=vacuum["frequency_hz"], body_gas_compressible=footprint_compressible)
+        tag = f"{medium}_{per}" + ("" if footprint_compressible or medium != "air" else "_footprint_incompressible")
         result.metrics[f"{tag}_frequency_ratio"] = Metric(r["frequency_hz"] / vacuum["frequency_hz"], theory, 0.02,
                                                           kind="rel")
         result.metrics[f"{tag}_amplitude_kept"] = Metric(r["amplitude_kept"] / vacuum["amplitude_kept"], None, 0.9,
                                                          kind="min", note="decay over four periods against in vacuo")
-        result.notes.append(f"{medium}, {per} fluid steps per period: {r['frequency_hz']:.1f} Hz, amplitude kept "
+        gas = "" if footprint_compressible or medium != "air" else " (body_gas_compressible = false)"
+        result.notes.append(f"{medium}{gas}, {per} fluid steps per period: {r['frequency_hz']:.1f} Hz, amplitude kept "
                             f"{r['amplitude_kept']:.3f} (in vacuo {vacuum['frequency_hz']:.1f} Hz, "
                             f"{vacuum['amplitude_kept']:.3f})")
     return result
