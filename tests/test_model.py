@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hydroelastic.cases.builder import build_model
-from hydroelastic.fluid.phases import PhaseProperties, compressibility, mixture_properties
+from hydroelastic.fluid.phases import PhaseProperties, mixture_properties
 from hydroelastic.fluid.poisson import make_solver
 from hydroelastic.fluid.pressure import project
 from hydroelastic.grid.boundary import (BoundaryConditions, Outflow, Periodic, Wall, fill_scalar_halos,
@@ -131,9 +131,8 @@ def _recording_projection(model: Model) -> dict:
         g = model.grid
         rec["U"] = model.max_speed()
         rec["p_old"] = model.pressure[g.interior()].copy()
-        gas = model.gas
-        rec["kappa"] = (compressibility(model.phi_gas, gas, dt)[g.interior()]
-                        if model.numerics.compressible_gas and gas.sound_speed is not None else None)
+        kappa = model.compressibility(dt)
+        rec["kappa"] = None if kappa is None else kappa[g.interior()]
         return inner(dt)
 
     model.project = wrapped

@@ -467,15 +467,20 @@ class Model:
                 target[sl] += dt * self.gravity[c]
         fill_velocity_halos(g, self.bcs, self.velocity, self.time + dt, set_normal=True)
 
+    def compressibility(self, dt: float) -> np.ndarray | None:
+        """C-CUP's term of M5 in every cell (1/(Pa s^2)) for a step of dt (s); None where no gas is compressible."""
+        if not self.numerics.compressible_gas or self.gas.sound_speed is None:
+            return None
+        kappa = compressibility(self.phi_gas, self.gas, dt)
+        if self.bodies and not self.numerics.body_gas_compressible:
+            # that gas is the smear of two profiles, not air: as a spring and a dashpot it damped a
+            # PVC ring's ringing (verification ring-in-air, docs/cases/cylinder-entry.md)
+            kappa[near_bodies(self.phi_solid, bool(self.grid.sz))] = 0.0
+        return kappa
+
     def project(self, dt: float) -> ProjectionInfo:
         """Pressure equation M5 (compressible gas term when a sound speed is set) and the projection."""
-        kappa = None
-        if self.numerics.compressible_gas and self.gas.sound_speed is not None:
-            kappa = compressibility(self.phi_gas, self.gas, dt)
-            if self.bodies and not self.numerics.body_gas_compressible:
-                # that gas is the smear of two profiles, not air: as a spring and a dashpot it damped a
-                # PVC ring's ringing (verification ring-in-air, docs/cases/cylinder-entry.md)
-                kappa[near_bodies(self.phi_solid, bool(self.grid.sz))] = 0.0
+        kappa = self.compressibility(dt)
         g = self.grid
         rtol = self.numerics.poisson_rtol
         target = self.numerics.divergence_tolerance * self.max_speed() / g.dx if kappa is None else None
