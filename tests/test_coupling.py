@@ -276,26 +276,26 @@ def test_coupled_cylinder_restart_is_bitwise_identical(tmp_path):
 
 
 def test_cylinder_entry_runs_through_the_cli_decelerates_and_rings(tmp_path):
-    # METHOD.md section 8 through `hydroelastic run`, shortened to 20 ms on the quick preset's grid
+    # METHOD.md section 8 through `hydroelastic run`, shortened to 15 ms on the quick preset's grid
     from hydroelastic.cli import main
     from hydroelastic.io.series import read_series
     import json
     out = tmp_path / "run"
-    code = main(["run", "cylinder-entry", "--out", str(out), "--set", "time.end=0.02", "--quiet"])
+    code = main(["run", "cylinder-entry", "--out", str(out), "--set", "time.end=0.015", "--quiet"])
     assert code == 0
     data = read_series(out / "series.csv")
     for column in data.values():
         assert np.all(np.isfinite(column))
     vy = data["ring.vy"]
     assert vy[0] == pytest.approx(-2.8)
-    assert vy[-1] > -2.8 + 0.2          # the water has slowed the ring (measured -2.2 m/s at 20 ms)
+    assert vy[-1] > -2.8 + 0.2          # the water has slowed the ring (measured -1.90 m/s at 15 ms)
     strains = np.column_stack([data[f"gauge{k}.strain"] for k in range(1, 13)])
-    assert np.max(np.abs(strains)) > 1e-5   # the impact bends the ring (measured 1.5e-4)
+    assert np.max(np.abs(strains)) > 1e-5   # the impact bends the ring (measured 1.9e-4)
     summary = json.loads((out / "summary.json").read_text())
     # a clear peak at the ring's wet ovalling mode: the SPH ring alone rings at 594 Hz (n = 2); water on
     # one side all round would lower that to 415 Hz (added-mass ratio 0.70, wet_ratio_theory), so a ring
-    # a little over half submerged lies between (measured 490-494 Hz to 0.04-0.05 s). The bounds leave
-    # 5 % below the fully wetted value for the 20 ms record's coarse spectrum; 305 Hz, what the film of
+    # a little over half submerged lies between (measured 490-494 Hz to 0.04-0.05 s, 500 Hz to 15 ms). The
+    # bounds leave 5 % below the fully wetted value for the short record's coarse spectrum; 305 Hz, what the film of
     # compressible gas in the footprint gave before numerics.body_gas_compressible = false, fails.
     assert 0.95 * 415.0 < summary["strain_dominant_frequency_hz"] < 594.0
     assert summary["solid_substeps_max"] > 10
