@@ -393,11 +393,12 @@ def _ring_in_its_mode(radius: float, thickness: float, rho: float, spacing: floa
     hoop = np.stack([-np.sin(theta), np.cos(theta)], axis=1)
     particles.velocities[:] = speed * (np.cos(2 * theta)[:, None] * radial - np.sin(2 * theta)[:, None] * hoop / 2)
     weight = particles.mass * np.cos(2 * theta)
+    norm = np.sum(weight * np.cos(2 * theta))
     r0 = np.linalg.norm(rel, axis=1)
 
     def modal() -> float:
         now = particles.positions - particles.centre_of_mass()
-        return float(np.sum(weight * (np.linalg.norm(now, axis=1) - r0)) / np.sum(weight * np.cos(2 * theta)))
+        return float(np.sum(weight * (np.linalg.norm(now, axis=1) - r0)) / norm)
 
     return particles, modal
 
@@ -563,12 +564,13 @@ def ring_in_air(quick: bool) -> VerificationResult:
     theory = wet_ratio_theory(radius, thickness, rho_s=rho, rho_f=1.2)
     for medium, per, footprint_compressible in cases:
         r = pvc_ring_mode(medium, per, f_guess=vacuum["frequency_hz"], body_gas_compressible=footprint_compressible)
-        tag = f"{medium}_{per}" + ("" if footprint_compressible or medium != "air" else "_footprint_incompressible")
+        masked = medium == "air" and not footprint_compressible
+        tag = f"{medium}_{per}" + ("_footprint_incompressible" if masked else "")
         result.metrics[f"{tag}_frequency_ratio"] = Metric(r["frequency_hz"] / vacuum["frequency_hz"], theory, 0.02,
                                                           kind="rel")
         result.metrics[f"{tag}_amplitude_kept"] = Metric(r["amplitude_kept"] / vacuum["amplitude_kept"], None, 0.9,
                                                          kind="min", note="decay over four periods against in vacuo")
-        gas = "" if footprint_compressible or medium != "air" else " (body_gas_compressible = false)"
+        gas = " (body_gas_compressible = false)" if masked else ""
         result.notes.append(f"{medium}{gas}, {per} fluid steps per period: {r['frequency_hz']:.1f} Hz, amplitude kept "
                             f"{r['amplitude_kept']:.3f} (in vacuo {vacuum['frequency_hz']:.1f} Hz, "
                             f"{vacuum['amplitude_kept']:.3f})")
