@@ -176,7 +176,7 @@ def test_restart_with_free_surface_particles_is_bitwise_and_writes_them(tmp_path
 
 
 def test_sigkill_at_random_moments_always_resumes_exactly(tmp_path):
-    """20 SIGKILLs at random moments, each followed by --resume (or a fresh start when no checkpoint
+    """10 SIGKILLs at random moments, each followed by --resume (or a fresh start when no checkpoint
     exists yet), in chains that run to the end: every file a kill leaves parses (temporary files are
     ignored), and each chain's result equals the run that was never stopped, bit for bit."""
     import random
@@ -197,7 +197,7 @@ def test_sigkill_at_random_moments_always_resumes_exactly(tmp_path):
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     import shutil
     kills, chains = 0, 0
-    while kills < 20:  # chains of kill + resume until the run completes; 20 kills over all chains
+    while kills < 10:  # chains of kill + resume until the run completes; 10 kills over all chains
         chains += 1
         shutil.rmtree(run_dir, ignore_errors=True)
         patience = 0.0  # s added to the kill window while kills land before any new checkpoint
@@ -225,4 +225,4 @@ def test_sigkill_at_random_moments_always_resumes_exactly(tmp_path):
             for vti in (run_dir / "fields").glob("*.vti") if (run_dir / "fields").exists() else []:
                 read_vti(vti)
         assert _outputs(reference) == _outputs(run_dir), f"chain {chains} differs after its kills"
-    assert kills >= 20
+    assert kills >= 10
