@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from hydroelastic.coupling.fsi import pressure_forces, surface_pressure_force
-from hydroelastic.coupling.grid_transfer import (impose_solid_velocity, kernel_sums, pressure_at_points,
-                                                 solid_fraction)
+from hydroelastic.coupling.grid_transfer import (FLUID_FIT, fluid_pressure_at_points, impose_solid_velocity,
+                                                 kernel_sums, pressure_at_points, solid_fraction)
 from hydroelastic.grid.staggered import CENTRE, FACES, StaggeredGrid
 from hydroelastic.solid import shapes
 from hydroelastic.solid.neighbours import neighbour_list
@@ -121,6 +121,49 @@ def test_pressure_interpolation_is_exact_for_a_linear_field():
     p = 1000.0 + 300.0 * x - 9810.0 * y
     got = pressure_at_points(grid, p, pos)
     assert np.allclose(got, 1000.0 + 300.0 * pos[:, 0] - 9810.0 * pos[:, 1], rtol=1e-12)
+
+
+def _ring_footprint(dimension):
+    """A grid with a ring (2D) / spherical shell (3D) footprint phi_3, wall 0.03 m, outer radius 0.1 m."""
+    dx = 0.01
+    grid = StaggeredGrid((40,) * dimension, dx, dimension=dimension)
+    mesh = grid.mesh(CENTRE, interior=False)
+    r = np.sqrt(sum((c - 0.2) ** 2 for c in mesh[:dimension]))
+    # a smeared wall between r = 0.07 and 0.1 m: 1 inside it, falling to 0 over 2 dx outside
+    phi3 = np.clip(1.0 - np.maximum(np.maximum(r - 0.1, 0.07 - r), 0.0) / (2 * dx), 0.0, 1.0)
+    return grid, mesh, r, phi3
+
+
+@pytest.mark.parametrize("dimension", [2, 3])
+def test_fluid_pressure_fit_ignores_the_pressure_inside_a_footprint_and_is_exact_for_a_linear_fluid_field(dimension):
+    grid, mesh, r, phi3 = _ring_footprint(dimension)
+    exact = 1000.0 + 300.0 * mesh[0] - 9810.0 * mesh[dimension - 1]
+    rng = np.random.default_rng(3)
+    # inside the footprint the projection's constraint: anything at all, here +-1e5 Pa noise
+    p = np.where(phi3 >= FLUID_FIT["cut"], rng.uniform(-1e5, 1e5, exact.shape), exact)
+    rng_points = np.random.default_rng(4)
+    n = 200
+    direction = rng_points.normal(size=(n, dimension))
+    direction /= np.linalg.norm(direction, axis=1)[:, None]
+    radii = rng_points.uniform(0.07, 0.1, n)  # points in the wall
+    points = 0.2 + radii[:, None] * direction
+    got = fluid_pressure_at_points(grid, p, phi3, points)
+    want = 1000.0 + 300.0 * points[:, 0] - 9810.0 * points[:, -1]
+    # a linear least-squares fit reproduces a linear field: only the ridge (1e-6 of the weight
+    # sum on the gradient terms) and rounding stand between (measured under 1e-6 |grad p| dx)
+    assert np.max(np.abs(got - want)) < 1e-4 * 9810.0 * grid.dx
+    # the interpolated grid pressure there is the noise
+    assert np.max(np.abs(pressure_at_points(grid, p, points) - want)) > 1e3
+
+
+def test_fluid_pressure_fit_keeps_the_interpolated_value_where_no_fluid_cell_is_in_reach():
+    grid = StaggeredGrid((40, 40), 0.01)
+    phi3 = np.ones(grid.shape())
+    x, y, _ = grid.mesh(CENTRE, interior=False)
+    p = 1000.0 + 300.0 * x
+    points = np.array([[0.2, 0.2], [0.13, 0.27]])
+    assert np.allclose(fluid_pressure_at_points(grid, p, phi3, points), pressure_at_points(grid, p, points),
+                       rtol=0.0, atol=1e-9)
 
 
 @pytest.mark.parametrize("dimension", [2, 3])
@@ -377,17 +420,19 @@ def test_near_bodies_marks_the_footprint_and_one_cell_around_it(three_d):
     assert mask.sum() == (27 if three_d else 9)
 
 
-def test_footprint_gas_out_of_the_compressibility_term_lets_the_pvc_ring_ring_in_air():
-    """cylinder-entry's ring in compressible air, 8 fluid steps per period (verification ring-in-air).
+def test_the_pvc_ring_rings_in_air_at_its_in_vacuo_frequency_and_decay():
+    """cylinder-entry's ring in compressible air at the quick preset's settings (verification ring-in-air, quick).
 
-    Measured 2026-12-18: it keeps 0.225 of its n = 2 amplitude over four periods with the footprint's
-    gas compressible, 0.450 without (0.453 with all the air incompressible; 0.979 in vacuo). The
-    bound 0.4 sits between: the other half of the loss is the fluid step (0.886 at 32 steps per period).
+    Measured 2026-12-18 at 32 fluid steps per period: with M12 on the fluid's pressure
+    (numerics.fsi_pressure = "fluid") the ring keeps 0.99 of its in-vacuo n = 2 amplitude over
+    four periods and rings 0.4 % below its in-vacuo 594.4 Hz; with the grid pressure, 0.90 and
+    5.6 % low (the projection's constraint inside the footprint, an anti-stiffness). The bounds sit
+    between. The run is the cached quick result that tests/test_verification.py also checks.
     """
-    from hydroelastic.verification.coupling import pvc_ring_mode
-    ring = pvc_ring_mode("air", 8, body_gas_compressible=False)
-    assert ring["amplitude_kept"] > 0.4
-    assert abs(ring["frequency_hz"] / 594.4 - 1.0) < 0.07  # the grid's 5.5 % (559-563 Hz in every variant)
+    from conftest import quick_result
+    metrics = quick_result("ring-in-air").metrics
+    assert metrics["air_32_footprint_incompressible_amplitude_kept"].value > 0.95
+    assert abs(metrics["air_32_footprint_incompressible_frequency_ratio"].value - 1.0) < 0.03
 
 
 SOLID_ONLY = """

@@ -25,8 +25,6 @@ NOT_YET = {
     "cylinder-slamming": "issue 5: C_s follows Campbell & Weynberg near s/R = 0.15 but runs 40-70 % above it at "
                          "s/R 0.2-0.4 (target 25 %); 2D theory (MLM) itself lies 22-37 % above that curve at "
                          "s/R 0.1-0.25",
-    "ring-in-air": "issue 5: at the quick preset's settings the PVC ring keeps 0.90 of its in-vacuo decay over four "
-                   "periods (target 0.9, met) but rings 5.6 % low on the grid (target 2 %)",
 }
 
 

@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .backend import set_threads
-from .coupling.grid_transfer import impose_solid_velocity, pressure_at_points, solid_fraction
+from .coupling.grid_transfer import (fluid_pressure_at_points, impose_solid_velocity, pressure_at_points,
+                                     solid_fraction)
 from .fluid import cip, thinc
 from .fluid.phases import PhaseProperties, compressibility, mixture_properties, near_bodies
 from .fluid.poisson import make_solver
@@ -30,6 +31,10 @@ from .operators.staggered_ops import velocity_faces_to_location
 
 #: Stand-in properties of the solid phase until the SPH solid fills phi_solid.
 _NO_SOLID = PhaseProperties(density=1000.0, viscosity=0.0)
+
+
+#: Numerics.fsi_pressure: the pressures an elastic body's load M12 can take
+FSI_PRESSURES = ("fluid", "grid")
 
 
 @dataclass
@@ -65,6 +70,11 @@ class Numerics:
     #: False: the gas in the cells a body's footprint covers, and one cell around them, is
     #: incompressible in M5 (phases.near_bodies); True: C-CUP's term counts it like any other gas
     body_gas_compressible: bool = True
+    #: pressure M12 reads for an elastic body: "fluid", the fluid's pressure fitted from the cells of
+    #: little solid around each particle (grid_transfer.fluid_pressure_at_points); "grid", the grid
+    #: pressure interpolated (METHOD.md step 6), which inside the footprint holds the projection's
+    #: constraint on the grid's copy of the body. Rigid and prescribed bodies always read "grid".
+    fsi_pressure: str = "fluid"
     #: threads for the solid sub-steps (None: as the fluid); each particle sums its own neighbours,
     #: so the result does not depend on it
     solid_threads: int | None = None
@@ -107,6 +117,8 @@ class Model:
         self.gas, self.liquid, self.solid = gas, liquid, solid
         self.gravity = tuple(float(x) for x in gravity) + (0.0,) * (3 - len(gravity))
         self.numerics = numerics or Numerics()
+        if self.numerics.fsi_pressure not in FSI_PRESSURES:
+            raise ValueError(f"unknown fsi_pressure {self.numerics.fsi_pressure!r}; known: {FSI_PRESSURES}")
         self.solver = make_solver(self.numerics.poisson)
         self.time = 0.0
         self.step_count = 0
@@ -423,9 +435,16 @@ class Model:
         substeps = 0
         with self._solid_threads():
             for body in self.bodies:
-                body.set_fluid_load(pressure_at_points(self.grid, self.pressure, body.particles.positions))
+                body.set_fluid_load(self.pressure_on(body))
                 substeps = max(substeps, body.advance(dt))
         return substeps
+
+    def pressure_on(self, body) -> np.ndarray:
+        """Pressure (Pa) at each particle of ``body`` that its load M12 takes (see Numerics.fsi_pressure)."""
+        positions = body.particles.positions
+        if body.solid is not None and self.numerics.fsi_pressure == "fluid":
+            return fluid_pressure_at_points(self.grid, self.pressure, self.phi_solid, positions)
+        return pressure_at_points(self.grid, self.pressure, positions)
 
     @contextlib.contextmanager
     def _solid_threads(self):

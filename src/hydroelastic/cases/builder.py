@@ -120,7 +120,7 @@ def build_model(case) -> Model:
                         particle_band=n.particle_band, redistribute_every=n.redistribute_every, seed=n.seed,
                         phi_scheme=n.phi_scheme, particle_conservation=n.particle_conservation,
                         body_slip=n.body_slip, phi_volume_correction=n.phi_volume_correction,
-                        body_gas_compressible=n.body_gas_compressible)
+                        body_gas_compressible=n.body_gas_compressible, fsi_pressure=n.fsi_pressure)
     model = Model(grid, boundary_conditions(case), gas_props, liquid_props, gravity=case.domain.gravity,
                   numerics=numerics)
     model.fluid = bool(fluids)

@@ -16,7 +16,26 @@
 
   (phi_3 evaluated at the face itself, u_s the kernel-weighted mean particle velocity).
 * **Pressure to the particles** (step 6): bilinear (2D) / trilinear (3D) interpolation of
-  the cell-centre pressure.
+  the cell-centre pressure (``pressure_at_points``), or, for an elastic body by default
+  (``Numerics.fsi_pressure = "fluid"``), the *fluid's* pressure extrapolated to the particles
+  (``fluid_pressure_at_points``): a linear least-squares fit over the cells within 2 h dx
+  (h = ``FLUID_FIT["h"]``) weighted by ``W(r, h dx) (1 - phi_3 / cut)^+``, so that only cells
+  holding less solid than ``cut`` count; a particle whose cells weigh less than ``min_weight``
+  (the middle of a thick wall) takes the fit over twice that reach, and one that no such cell
+  reaches keeps the interpolated value. Why: inside a body's footprint the projection makes
+  the grid's copy of the body divergence-free. For a ring in bending that is a pressure dipole
+  across the wall (measured: +-430 Pa inside cylinder-entry's PVC ring ringing in air, +-20 Pa
+  in the air around it), and M12 of it is an internal force on top of the SPH stress: an
+  anti-stiffness of 13 % of the n = 2 restoring force, so that the ring rang 5.6 % low in air.
+  Measured (n = 2 frequency; ``verify ring-in-air``, ``verify elastic-ring-wet``), grid
+  pressure / fluid fit with h = 2, cut = 0.5: PVC ring in air 0.944 / 0.988 of in vacuo (target
+  0.9987 +- 2 %); ring in water, wet over dry against the potential-flow 0.4472, quick (wall of
+  3 cells) 0.4579 / 0.4335, full (thin ring, wall of 3 cells) 0.3501 / 0.4632 (target +- 10 %).
+  Tried: cut = 0.1 (cells further out) 0.997 in air but 0.4087 and 0.7866 in water (on the thin
+  ring the windows of both faces hold the same cells and the jump across the wall is lost);
+  h = 1.5 with cut = 0.5, 0.957 in air. A rigid body's motion takes only the resultant, which the
+  interpolated grid pressure gives exactly (Gauss; verification buoyancy): rigid and prescribed
+  bodies keep it (the fit left a floating box 9 % too high).
 
 Particles are scattered serially (each one touches the (4h/dx + 1)^d grid points of its
 support): the cost is proportional to the number of solid particles, a few per mille of
@@ -263,3 +282,92 @@ def sample_at_points(grid: StaggeredGrid, array: np.ndarray, points, location: s
 def pressure_at_points(grid: StaggeredGrid, pressure: np.ndarray, points) -> np.ndarray:
     """Cell-centre pressure (Pa) interpolated to points (N, d) m (METHOD.md step 6)."""
     return sample_at_points(grid, pressure, points, CENTRE)
+
+
+#: The fluid-pressure fit (see the module docstring): weights W(r, h dx) (cubic spline, support
+#: 2 h dx) times (1 - phi_3 / cut)^+; a point whose weights sum to less than min_weight takes the
+#: fit over 4 h dx; a ridge on the gradient terms (a fraction of the weight sum, gradients in units
+#: of dx) only keeps a degenerate stencil solvable.
+FLUID_FIT = {"h": 2.0, "cut": 0.5, "ridge": 1e-6, "min_weight": 0.5}
+
+
+@cell_kernel
+def _fluid_fit(p, phi3, x, y, z, o, dx, sz, h_fac, cut, ridge, min_weight):
+    """Weighted linear least-squares value at (x, y, z) m of p over the cells within 2 h_fac dx of phi_3 < cut.
+
+    NaN where no such cell is within reach.
+    """
+    inv_dx = 1.0 / dx
+    n0, n1, n2 = p.shape
+    reach = int(np.ceil(2.0 * h_fac))
+    ic = int(np.floor((x - o[0]) * inv_dx + 0.5))
+    jc = int(np.floor((y - o[1]) * inv_dx + 0.5))
+    kc = int(np.floor((z - o[2]) * inv_dx + 0.5)) if sz else 0
+    rz = reach * sz
+    a = np.zeros((4, 4))
+    b = np.zeros(4)
+    basis = np.zeros(4)
+    total = 0.0
+    for i in range(max(ic - reach, 0), min(ic + reach + 1, n0)):
+        for j in range(max(jc - reach, 0), min(jc + reach + 1, n1)):
+            for k in range(max(kc - rz, 0), min(kc + rz + 1, n2)):
+                fluid = 1.0 - phi3[i, j, k] / cut
+                if fluid <= 0.0:
+                    continue
+                bx = (o[0] + i * dx - x) * inv_dx
+                by = (o[1] + j * dx - y) * inv_dx
+                bz = (o[2] + k * dx - z) * inv_dx * sz
+                q = np.sqrt(bx * bx + by * by + bz * bz) / h_fac
+                if q >= 2.0:
+                    continue
+                w = (1.0 - 1.5 * q * q + 0.75 * q * q * q) if q < 1.0 else 0.25 * (2.0 - q) ** 3
+                w *= fluid
+                basis[0], basis[1], basis[2], basis[3] = 1.0, bx, by, bz
+                for r in range(4):
+                    b[r] += w * basis[r] * p[i, j, k]
+                    for c in range(4):
+                        a[r, c] += w * basis[r] * basis[c]
+                total += w
+    if total <= min_weight:
+        return np.nan
+    for r in range(1, 4):
+        a[r, r] += ridge * total
+    # Gaussian elimination: a is symmetric positive definite with the ridge
+    for c in range(4):
+        for r in range(c + 1, 4):
+            f = a[r, c] / a[c, c]
+            for m in range(c, 4):
+                a[r, m] -= f * a[c, m]
+            b[r] -= f * b[c]
+    v = np.zeros(4)
+    for r in range(3, -1, -1):
+        acc = b[r]
+        for m in range(r + 1, 4):
+            acc -= a[r, m] * v[m]
+        v[r] = acc / a[r, r]
+    return v[0]
+
+
+@loop_driver
+def _fluid_points_kernel(p, phi3, pos, out, o, dx, sz, h_fac, cut, ridge, min_weight):
+    for n in prange(pos.shape[0]):
+        value = _fluid_fit(p, phi3, pos[n, 0], pos[n, 1], pos[n, 2], o, dx, sz, h_fac, cut, ridge, min_weight)
+        if np.isnan(value):  # deep in a thick wall: the fluid on both sides, twice as far
+            value = _fluid_fit(p, phi3, pos[n, 0], pos[n, 1], pos[n, 2], o, dx, sz, 2.0 * h_fac, cut, ridge,
+                               min_weight)
+        if not np.isnan(value):
+            out[n] = value
+
+
+def fluid_pressure_at_points(grid: StaggeredGrid, pressure: np.ndarray, phi_solid: np.ndarray, points) -> np.ndarray:
+    """The fluid's pressure (Pa) extrapolated to points (N, d) m: a weighted linear fit over cells of little solid.
+
+    ``pressure`` and ``phi_solid``: cell-centre storage arrays, halos filled. A point no such cell
+    reaches keeps the interpolated pressure (``pressure_at_points``). See the module docstring.
+    """
+    out = pressure_at_points(grid, pressure, points)
+    if out.shape[0]:
+        _fluid_points_kernel(np.ascontiguousarray(pressure), np.ascontiguousarray(phi_solid), _as3(grid, points), out,
+                             storage_origin(grid, CENTRE), float(grid.dx), grid.sz, FLUID_FIT["h"],
+                             FLUID_FIT["cut"], FLUID_FIT["ridge"], FLUID_FIT["min_weight"])
+    return out

@@ -544,14 +544,13 @@ def ring_in_air(quick: bool) -> VerificationResult:
     32 times per period (the preset's 5e-5 s is 34 per period of 594 Hz).
 
     Measured 2026-12-18 (``validation/ring_coupling_study.py``, and the quick version): in vacuo
-    594.4 Hz keeping 0.979 over four periods. Compressible air, as the preset ran before 2026-12-18
-    (2e-4 s, 8 steps per period): 562.9 Hz keeping 0.225 (32 steps per period: 562.7 Hz, 0.352):
-    the compressible gas in the cells the ring's footprint covers acts on the wall as a spring and
-    a dashpot. Incompressible air 559.4 Hz, 0.453 (32: 561.0 Hz, 0.886). With that gas out of
-    C-CUP's term, 0.450 at 8 steps per period and, at the preset's settings, 560.9 Hz keeping 0.882
-    (0.901 of the in-vacuo decay: the decay target met, barely). The 5.6 % lower frequency comes with
-    the grid itself, in every variant (559-563 Hz): it is what still fails here.
-    See docs/cases/cylinder-entry.md, "The ring's own ringing".
+    594.4 Hz keeping 0.979 over four periods. With M12 on the interpolated grid pressure
+    (``numerics.fsi_pressure = "grid"``) every variant rang 5.5-5.6 % low (559-563 Hz, on the 3 mm
+    grid too, and with the gas density cut 120-fold): the projection's constraint inside the
+    footprint, a pressure dipole across the wall, is an anti-stiffness (``coupling/grid_transfer.py``);
+    compressible footprint gas also damped the ring to 0.225 at 8 steps per period. With M12 on
+    the fluid's pressure (the default since 2026-12-18) see the notes of the run and
+    docs/verification.md; see also docs/cases/cylinder-entry.md, "The ring's own ringing".
     """
     result = VerificationResult("ring-in-air")
     radius, thickness, _, _, rho, _ = PVC_RING
