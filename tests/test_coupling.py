@@ -331,13 +331,14 @@ def test_cylinder_entry_runs_through_the_cli_decelerates_and_rings(tmp_path):
         assert np.all(np.isfinite(column))
     vy = data["ring.vy"]
     assert vy[0] == pytest.approx(-2.8)
-    assert vy[-1] > -2.8 + 0.2          # the water has slowed the ring (measured -1.90 m/s at 15 ms)
+    assert vy[-1] > -2.8 + 0.2          # the water has slowed the ring (measured -2.04 m/s at 15 ms)
     strains = np.column_stack([data[f"gauge{k}.strain"] for k in range(1, 13)])
-    assert np.max(np.abs(strains)) > 1e-5   # the impact bends the ring (measured 1.9e-4)
+    assert np.max(np.abs(strains)) > 1e-5   # the impact bends the ring (measured 1.7e-4)
     summary = json.loads((out / "summary.json").read_text())
     # a clear peak at the ring's wet ovalling mode: the SPH ring alone rings at 594 Hz (n = 2); water on
     # one side all round would lower that to 415 Hz (added-mass ratio 0.70, wet_ratio_theory), so a ring
-    # a little over half submerged lies between (measured 490-494 Hz to 0.04-0.05 s, 500 Hz to 15 ms). The
+    # a little over half submerged lies between (measured 525 Hz to 0.04 s since the case's M12 takes the
+    # fluid's pressure, 490-494 Hz to 0.04-0.05 s with the grid pressure, whose dipole in the wall softened it). The
     # bounds leave 5 % below the fully wetted value for the short record's coarse spectrum; 305 Hz, what the film of
     # compressible gas in the footprint gave before numerics.body_gas_compressible = false, fails.
     assert 0.95 * 415.0 < summary["strain_dominant_frequency_hz"] < 594.0
@@ -389,6 +390,22 @@ def test_presets_apply_and_the_command_line_wins():
     # the quick preset rings at the ring's own frequency (docs/cases/cylinder-entry.md); the paper one not yet
     assert (quick.time.max_dt, quick.numerics.body_gas_compressible) == (5e-5, False)
     assert (paper.time.max_dt, paper.numerics.body_gas_compressible) == (2e-4, True)
+    assert quick.numerics.fsi_pressure == paper.numerics.fsi_pressure == "fluid"
+
+
+def test_fsi_pressure_is_a_case_key_that_reaches_the_model_and_a_bad_value_is_refused():
+    from hydroelastic.cases.builder import build_model
+    from hydroelastic.grid.boundary import BoundaryConditions
+    from hydroelastic.model import Model, Numerics
+    from hydroelastic.verification.coupling_setup import AIR, WATER
+    assert Numerics().fsi_pressure == "grid"                # the library default: METHOD.md step 6
+    assert build_model(load_case("cylinder-entry")).numerics.fsi_pressure == "fluid"
+    assert build_model(load_case("cylinder-entry", ["numerics.fsi_pressure=\"grid\""])).numerics.fsi_pressure == "grid"
+    with pytest.raises(CaseError, match="fsi_pressure"):
+        load_case("cylinder-entry", ["numerics.fsi_pressure=\"solid\""])
+    grid = StaggeredGrid((4, 4), 0.1)
+    with pytest.raises(ValueError, match="fsi_pressure"):
+        Model(grid, BoundaryConditions.closed(), AIR, WATER, numerics=Numerics(fsi_pressure="solid"))
 
 
 def test_body_slip_is_a_case_key_that_reaches_the_model():
@@ -592,8 +609,9 @@ def test_a_body_leaving_the_domain_stops_the_run_naming_it(tmp_path, capsys):
 
 def test_the_wet_ring_carries_the_water_added_mass_with_the_elastic_predictor():
     # numerics.elastic_predictor: the ring enters M4 with the velocity its own stresses give it over
-    # the step. Quick elastic-ring-wet (h = R/5, water both sides): measured +2.4 % from the
-    # potential-flow ratio with it, +6.6 % without (89 % of the added mass): a floor between the two.
+    # the step. Quick elastic-ring-wet (h = R/5, water both sides, M12 on the grid pressure):
+    # measured +2.4 % from the potential-flow ratio with it, +6.6 % without (89 % of the added mass):
+    # a floor between the two. (With M12 on the fluid's pressure: -3.1 % with it and without.)
     from conftest import quick_result
     metric = quick_result("elastic-ring-wet").metrics["frequency_ratio"]
     assert abs(metric.value / metric.reference - 1.0) < 0.045

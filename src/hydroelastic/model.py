@@ -70,11 +70,12 @@ class Numerics:
     #: False: the gas in the cells a body's footprint covers, and one cell around them, is
     #: incompressible in M5 (phases.near_bodies); True: C-CUP's term counts it like any other gas
     body_gas_compressible: bool = True
-    #: pressure M12 reads for an elastic body: "fluid", the fluid's pressure fitted from the cells of
-    #: little solid around each particle (grid_transfer.fluid_pressure_at_points); "grid", the grid
-    #: pressure interpolated (METHOD.md step 6), which inside the footprint holds the projection's
-    #: constraint on the grid's copy of the body. Rigid and prescribed bodies always read "grid".
-    fsi_pressure: str = "fluid"
+    #: pressure M12 reads for an elastic body: "grid", the grid pressure interpolated (METHOD.md
+    #: step 6), which inside the footprint holds the projection's constraint on the grid's copy of
+    #: the body; "fluid", the fluid's pressure fitted from the cells of less than half solid around
+    #: each particle (grid_transfer.fluid_pressure_at_points; cylinder-entry uses it). Rigid and
+    #: prescribed bodies always read "grid".
+    fsi_pressure: str = "grid"
     #: threads for the solid sub-steps (None: as the fluid); each particle sums its own neighbours,
     #: so the result does not depend on it
     solid_threads: int | None = None

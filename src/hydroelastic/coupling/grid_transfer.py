@@ -16,26 +16,27 @@
 
   (phi_3 evaluated at the face itself, u_s the kernel-weighted mean particle velocity).
 * **Pressure to the particles** (step 6): bilinear (2D) / trilinear (3D) interpolation of
-  the cell-centre pressure (``pressure_at_points``), or, for an elastic body by default
-  (``Numerics.fsi_pressure = "fluid"``), the *fluid's* pressure extrapolated to the particles
-  (``fluid_pressure_at_points``): a linear least-squares fit over the cells within 2 h dx
-  (h = ``FLUID_FIT["h"]``) weighted by ``W(r, h dx) (1 - phi_3 / cut)^+``, so that only cells
-  holding less solid than ``cut`` count; a particle whose cells weigh less than ``min_weight``
-  (the middle of a thick wall) takes the fit over twice that reach, and one that no such cell
-  reaches keeps the interpolated value. Why: inside a body's footprint the projection makes
-  the grid's copy of the body divergence-free. For a ring in bending that is a pressure dipole
-  across the wall (measured: +-430 Pa inside cylinder-entry's PVC ring ringing in air, +-20 Pa
-  in the air around it), and M12 of it is an internal force on top of the SPH stress: an
-  anti-stiffness of 13 % of the n = 2 restoring force, so that the ring rang 5.6 % low in air.
-  Measured (n = 2 frequency; ``verify ring-in-air``, ``verify elastic-ring-wet``), grid
-  pressure / fluid fit with h = 2, cut = 0.5: PVC ring in air 0.944 / 0.988 of in vacuo (target
-  0.9987 +- 2 %); ring in water, wet over dry against the potential-flow 0.4472, quick (wall of
-  3 cells) 0.4579 / 0.4335, full (thin ring, wall of 3 cells) 0.3501 / 0.4632 (target +- 10 %).
-  Tried: cut = 0.1 (cells further out) 0.997 in air but 0.4087 and 0.7866 in water (on the thin
-  ring the windows of both faces hold the same cells and the jump across the wall is lost);
-  h = 1.5 with cut = 0.5, 0.957 in air. A rigid body's motion takes only the resultant, which the
-  interpolated grid pressure gives exactly (Gauss; verification buoyancy): rigid and prescribed
-  bodies keep it (the fit left a floating box 9 % too high).
+  the cell-centre pressure (``pressure_at_points``, the default), or, for an elastic body with
+  ``Numerics.fsi_pressure = "fluid"`` (cylinder-entry sets it), the *fluid's* pressure
+  extrapolated to the particles (``fluid_pressure_at_points``): a linear least-squares fit over
+  the cells within 2 h dx (h = ``FLUID_FIT["h"]``) weighted by ``W(r, h dx) (1 - phi_3 / cut)^+``,
+  so that only cells holding less solid than ``cut`` count; a particle whose cells weigh less
+  than ``min_weight`` (the middle of a thick wall) takes the fit over twice that reach, and one
+  that no such cell reaches keeps the interpolated value. Why: inside a body's footprint the
+  projection makes the grid's copy of the body divergence-free. For a ring in bending that is a
+  pressure dipole across the wall (measured: +-430 Pa inside cylinder-entry's PVC ring ringing in
+  air, +-20 Pa in the air around it), and M12 of it is an internal force on top of the SPH
+  stress: an anti-stiffness of 13 % of the n = 2 restoring force, so that the ring rang 5.6 % low
+  in air. Measured 2026-12-18 (n = 2 frequency), grid pressure / fluid fit with h = 2, cut = 0.5:
+  PVC ring in air (R/h = 4.5, wall 2.5 cells) 0.944 / 0.988 of in vacuo (target 0.9987 +- 2 %);
+  ring in water, wet over dry against potential flow, quick (R/h = 5, wall 3 cells) 0.4579 /
+  0.4335 against 0.4472, full (R/h = 10, wall 3 cells) 0.3389 / 0.4632 against 0.3333: on the
+  thin ring the fit carries only about half the added mass, so it is not the default. Tried:
+  cut = 0.1 (cells further out) 0.997 in air but 0.4087 and 0.7866 in water; h = 1.5, 0.957 in
+  air; only the cells on the particle's own side of the wall (by grad phi_3), 0.974 in air and
+  0.4076 in water (quick). A rigid body's motion takes only the resultant, which the interpolated
+  grid pressure gives exactly (Gauss; verification buoyancy): rigid and prescribed bodies keep it
+  (the fit left a floating box 9 % too high).
 
 Particles are scattered serially (each one touches the (4h/dx + 1)^d grid points of its
 support): the cost is proportional to the number of solid particles, a few per mille of

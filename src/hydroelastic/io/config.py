@@ -310,12 +310,14 @@ class Numerics(_Model):
                                          "(it is the film M1 leaves between the footprint and the liquid's "
                                          "profile, not air: compressible, it damped a PVC ring's ringing to a "
                                          "quarter in four periods; docs/cases/cylinder-entry.md)")
-    fsi_pressure: Literal["fluid", "grid"] = _field(
-        "fluid", unit="", doc="the pressure an elastic body's load M12 takes: \"fluid\", the fluid's pressure "
-        "fitted (linear least squares) from the cells of little solid around each particle; \"grid\", the grid "
-        "pressure interpolated as METHOD.md step 6 writes it, which inside the body's footprint holds the "
-        "projection's constraint on the grid's copy of the body (a PVC ring then rang 5.6 % low in air). "
-        "Rigid and prescribed bodies always take the grid pressure (their motion takes only the resultant)")
+    fsi_pressure: Literal["grid", "fluid"] = _field(
+        "grid", unit="", doc="the pressure an elastic body's load M12 takes: \"grid\", the grid pressure "
+        "interpolated as METHOD.md step 6 writes it, which inside the body's footprint holds the projection's "
+        "constraint on the grid's copy of the body (cylinder-entry's PVC ring rang 5.6 % low in air with it); "
+        "\"fluid\", the fluid's pressure fitted (linear least squares) from the cells of less than half solid "
+        "around each particle (the ring in air then rings 1.3 % low, but a thin ring in water, R/h = 10, "
+        "carried only half its added mass: docs/architecture.md). Rigid and prescribed bodies always take the "
+        "grid pressure (their motion takes only the resultant)")
 
 
 class Probe(_Model):

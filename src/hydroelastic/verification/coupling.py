@@ -501,13 +501,13 @@ PVC_RING = (0.0675, 0.015, 3.4e9, 0.38, 1700.0, 0.003)
 
 
 def pvc_ring_mode(medium: str, steps_per_period: int, dx: float = 0.006, periods: float = 6.0,
-                  f_guess: float = 594.0, body_gas_compressible: bool = True) -> dict:
+                  f_guess: float = 594.0, body_gas_compressible: bool = True, fsi_pressure: str = "fluid") -> dict:
     """n = 2 ringing of cylinder-entry's ring, alone (medium "vacuum") or on a grid of "air" / "air-incompressible".
 
     Started from rest in the mode's shape of velocity (radial 0.05 m/s cos 2 theta); the fluid steps
     ``steps_per_period`` times per period of ``f_guess`` (Hz). Returns the frequency (Hz, from the zero
     crossings of the modal displacement) and the amplitude over the last two periods over the first two.
-    ``body_gas_compressible``: ``Numerics.body_gas_compressible`` of the grid.
+    ``body_gas_compressible``, ``fsi_pressure``: those of ``Numerics`` (the second as cylinder-entry sets it).
     """
     from ..coupling.bodies import Body
     from ..solid import Material, SPHSolid
@@ -518,7 +518,8 @@ def pvc_ring_mode(medium: str, steps_per_period: int, dx: float = 0.006, periods
     model = None
     if medium != "vacuum":
         model = tank([length, length], dx, water_level=0.0, gravity=False, compressible=medium == "air",
-                     numerics=Numerics(les=False, body_gas_compressible=body_gas_compressible))
+                     numerics=Numerics(les=False, body_gas_compressible=body_gas_compressible,
+                                       fsi_pressure=fsi_pressure))
         model.add_body(Body("ring", "elastic", particles, solid.h, solid=solid))
         model.initialise()
     dt = 1.0 / (f_guess * steps_per_period)
@@ -549,8 +550,9 @@ def ring_in_air(quick: bool) -> VerificationResult:
     grid too, and with the gas density cut 120-fold): the projection's constraint inside the
     footprint, a pressure dipole across the wall, is an anti-stiffness (``coupling/grid_transfer.py``);
     compressible footprint gas also damped the ring to 0.225 at 8 steps per period. With M12 on
-    the fluid's pressure (the default since 2026-12-18) see the notes of the run and
-    docs/verification.md; see also docs/cases/cylinder-entry.md, "The ring's own ringing".
+    the fluid's pressure (cylinder-entry's setting since 2026-12-18) see the notes of the run and
+    docs/verification.md (``fsi_pressure = "fluid"``, as cylinder-entry sets it); see also
+    docs/cases/cylinder-entry.md, "The ring's own ringing".
     """
     result = VerificationResult("ring-in-air")
     radius, thickness, _, _, rho, _ = PVC_RING
