@@ -34,7 +34,7 @@ _NO_SOLID = PhaseProperties(density=1000.0, viscosity=0.0)
 
 
 #: Numerics.fsi_pressure: the pressures an elastic body's load M12 can take
-FSI_PRESSURES = ("fluid", "grid")
+FSI_PRESSURES = ("grid", "fluid")
 
 
 @dataclass

@@ -36,7 +36,7 @@
   air; only the cells on the particle's own side of the wall (by grad phi_3), 0.974 in air and
   0.4076 in water (quick). A rigid body's motion takes only the resultant, which the interpolated
   grid pressure gives exactly (Gauss; verification buoyancy): rigid and prescribed bodies keep it
-  (the fit left a floating box 9 % too high).
+  (with the fit at cut = 0.1, a floating box settled 9 % too deep).
 
 Particles are scattered serially (each one touches the (4h/dx + 1)^d grid points of its
 support): the cost is proportional to the number of solid particles, a few per mille of
