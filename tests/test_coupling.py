@@ -400,7 +400,8 @@ def test_fsi_pressure_is_a_case_key_that_reaches_the_model_and_a_bad_value_is_re
     from hydroelastic.verification.coupling_setup import AIR, WATER
     assert Numerics().fsi_pressure == "grid"                # the library default: METHOD.md step 6
     assert build_model(load_case("cylinder-entry")).numerics.fsi_pressure == "fluid"
-    assert build_model(load_case("cylinder-entry", ["numerics.fsi_pressure=\"grid\""])).numerics.fsi_pressure == "grid"
+    grid_case = load_case("cylinder-entry", ["numerics.fsi_pressure=\"grid\""])
+    assert build_model(grid_case).numerics.fsi_pressure == "grid"
     with pytest.raises(CaseError, match="fsi_pressure"):
         load_case("cylinder-entry", ["numerics.fsi_pressure=\"solid\""])
     grid = StaggeredGrid((4, 4), 0.1)
@@ -441,9 +442,9 @@ def test_the_pvc_ring_rings_in_air_at_its_in_vacuo_frequency_and_decay():
     """cylinder-entry's ring in compressible air at the quick preset's settings (verification ring-in-air, quick).
 
     Measured 2026-12-18 at 32 fluid steps per period: with M12 on the fluid's pressure
-    (numerics.fsi_pressure = "fluid") the ring keeps 0.99 of its in-vacuo n = 2 amplitude over
-    four periods and rings 0.4 % below its in-vacuo 594.4 Hz; with the grid pressure, 0.90 and
-    5.6 % low (the projection's constraint inside the footprint, an anti-stiffness). The bounds sit
+    (numerics.fsi_pressure = "fluid") the ring keeps 0.969 of its in-vacuo n = 2 decay over four
+    periods and rings 1.3 % below its in-vacuo 594.4 Hz; with the grid pressure, 0.901 and 5.6 %
+    low (the projection's constraint inside the footprint, an anti-stiffness). The bounds sit
     between. The run is the cached quick result that tests/test_verification.py also checks.
     """
     from conftest import quick_result
