@@ -309,6 +309,7 @@ def _fluid_fit(p, phi3, x, y, z, o, dx, sz, h_fac, cut, ridge, min_weight):
     b = np.zeros(4)
     basis = np.zeros(4)
     total = 0.0
+    peak = _w(0.0, h_fac, 1)  # the solid's cubic spline in units of dx, scaled to 1 at the point
     for i in range(max(ic - reach, 0), min(ic + reach + 1, n0)):
         for j in range(max(jc - reach, 0), min(jc + reach + 1, n1)):
             for k in range(max(kc - rz, 0), min(kc + rz + 1, n2)):
@@ -318,10 +319,9 @@ def _fluid_fit(p, phi3, x, y, z, o, dx, sz, h_fac, cut, ridge, min_weight):
                 bx = (o[0] + i * dx - x) * inv_dx
                 by = (o[1] + j * dx - y) * inv_dx
                 bz = (o[2] + k * dx - z) * inv_dx * sz
-                q = np.sqrt(bx * bx + by * by + bz * bz) / h_fac
-                if q >= 2.0:
+                w = _w(np.sqrt(bx * bx + by * by + bz * bz), h_fac, 1) / peak
+                if w <= 0.0:
                     continue
-                w = (1.0 - 1.5 * q * q + 0.75 * q * q * q) if q < 1.0 else 0.25 * (2.0 - q) ** 3
                 w *= fluid
                 basis[0], basis[1], basis[2], basis[3] = 1.0, bx, by, bz
                 for r in range(4):

@@ -112,6 +112,7 @@ def run_deformation(n: int, period: float, scheme: str, particles: bool = False)
     sum0 = float(np.sum(phi[grid.interior()]))
     fp = FreeSurfaceParticles.seed(grid, phi, seed=0) if particles else None
     counts = []
+    begin = unit  # face velocities at the start of the step (cos(0) = 1), for the particles' RK4
     start = time.perf_counter()
     for step in range(steps):
         factor = np.cos(np.pi * (step + 0.5) * dt / period)  # mid-step velocity
@@ -127,8 +128,9 @@ def run_deformation(n: int, period: float, scheme: str, particles: bool = False)
             fill_scalar_halos(grid, bcs, phi, grad)
         if fp is None:
             continue
-        begin, end = (np.cos(np.pi * k * dt / period) for k in (step, step + 1))
-        fp.advect([a * begin for a in unit], dt, faces, [a * end for a in unit])
+        end = [a * np.cos(np.pi * (step + 1) * dt / period) for a in unit]
+        fp.advect(begin, dt, faces, end)
+        begin = end
         correct_liquid_fraction(grid, fp, phi, grad, conserve="enclosed")
         fill_scalar_halos(grid, bcs, phi, grad)
         if (step + 1) % REDISTRIBUTE_EVERY == 0:
