@@ -50,7 +50,7 @@ event.register("numba:compile", Listener())
 case_name, end, out = sys.argv[1], sys.argv[2], sys.argv[3]
 t0 = time.perf_counter()
 import hydroelastic
-from hydroelastic.io.case_loader import load_case
+from hydroelastic.config.loader import load_case
 from pathlib import Path
 from hydroelastic.simulation import run_case
 case = load_case(case_name, [f"time.end={end}", "output.figures=false"])

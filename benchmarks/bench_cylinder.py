@@ -33,7 +33,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=None, help="run directory (default: a temporary one)")
     args = parser.parse_args()
 
-    from hydroelastic.io.case_loader import load_case
+    from hydroelastic.config.loader import load_case
     from hydroelastic.simulation import run_case
 
     preset = "paper" if args.paper else "quick"

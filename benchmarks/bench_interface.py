@@ -58,7 +58,7 @@ def build_dam_break(cells=(400, 300)):
     """The resized dam break of bench_step.py with the free-surface particles switched on."""
     from bench_step import case_dict
     from hydroelastic.cases.builder import build_model
-    from hydroelastic.io.case_loader import validate_case
+    from hydroelastic.config.loader import validate_case
 
     data = case_dict(cells, 2)
     data["name"] = f"bench-interface-{cells[0]}x{cells[1]}"

@@ -261,7 +261,7 @@ def run_interfoam(n: int, end: float, workdir: Path) -> dict:
 # ----------------------------------------------------------------------------- hydroelastic
 def our_case(n: int, end: float, particles: bool = False):
     """The built-in dam-break case resized to the tutorial's box, grid n x n, fluids and end time."""
-    from hydroelastic.io.case_loader import builtin_case_text, validate_case
+    from hydroelastic.config.loader import builtin_case_text, validate_case
 
     data = tomllib.loads(builtin_case_text("dam-break"))
     data["name"] = f"bench-interfoam-{n}"

@@ -36,7 +36,7 @@ PHASES = ("advect", "non_advection", "project")
 
 def case_dict(cells_per_axis, dimension, dx=1e-3):
     """The dam-break case as a dict, resized to ``cells_per_axis`` cells of ``dx`` metres."""
-    from hydroelastic.io.case_loader import builtin_case_text
+    from hydroelastic.config.loader import builtin_case_text
 
     data = tomllib.loads(builtin_case_text("dam-break"))
     lengths = [n * dx for n in cells_per_axis]
@@ -58,7 +58,7 @@ def case_dict(cells_per_axis, dimension, dx=1e-3):
 
 def build(cells_per_axis, dimension):
     from hydroelastic.cases.builder import build_model
-    from hydroelastic.io.case_loader import validate_case
+    from hydroelastic.config.loader import validate_case
 
     case = validate_case(case_dict(cells_per_axis, dimension), label="bench_step")
     assert case.cells[:dimension] == tuple(cells_per_axis), case.cells

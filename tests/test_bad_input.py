@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from hydroelastic.cli import main
-from hydroelastic.io.case_loader import builtin_case_text
+from hydroelastic.config.loader import builtin_case_text
 
 DAM = builtin_case_text("dam-break")
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hydroelastic.cli import main
-from hydroelastic.io.case_loader import load_case
+from hydroelastic.config.loader import load_case
 from hydroelastic.io.checkpoint import latest_checkpoint, list_checkpoints, read_checkpoint, write_checkpoint
 from hydroelastic.simulation import Interrupted, run_case
 
@@ -122,7 +122,7 @@ def test_checkpoint_round_trip_keep_and_torn_files(tmp_path):
 
 
 def test_resume_without_checkpoint_is_one_line(tmp_path, capsys):
-    from hydroelastic.io.case_loader import dump_case
+    from hydroelastic.config.loader import dump_case
     (tmp_path / "case.toml").write_text(dump_case(_case()))
     assert main(["run", "--resume", str(tmp_path)]) == 1
     err = capsys.readouterr().err.strip().splitlines()

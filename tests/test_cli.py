@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from hydroelastic.cli import main
-from hydroelastic.io.case_loader import builtin_cases, load_case
+from hydroelastic.config.loader import builtin_cases, load_case
 from hydroelastic.verification.base import PROBLEMS, Metric, Problem, VerificationResult
 
 BUILTIN = ["cylinder-entry", "dam-break", "hydrostatic", "lid-driven-cavity"]
@@ -104,8 +104,8 @@ def test_run_calls_run_case_and_picks_fresh_dirs(capsys, fake_solver):
 @pytest.mark.parametrize("cached, shown", [(False, True), (True, False), (None, False)])
 def test_run_says_when_the_kernels_are_compiled_first(capsys, fake_solver, monkeypatch, cached, shown):
     # a first run spends a minute or two compiling before its first step: say so, once
-    import hydroelastic.backend
-    monkeypatch.setattr(hydroelastic.backend, "kernels_cached", lambda kernel=None: cached)
+    import hydroelastic.fluid.poisson
+    monkeypatch.setattr(hydroelastic.fluid.poisson, "solver_kernels_cached", lambda: cached)
     assert main(["run", "hydrostatic"]) == 0
     assert ("compiling the numerical kernels" in capsys.readouterr().out) == shown
     assert main(["run", "hydrostatic", "--quiet"]) == 0

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hydroelastic.io.case_loader import (CaseError, apply_overrides, builtin_case_text, builtin_cases, case_summary,
+from hydroelastic.config.loader import (CaseError, apply_overrides, builtin_case_text, builtin_cases, case_summary,
                                          dump_case, load_case, loads_case, validate_case)
-from hydroelastic.io.config import Case, WallBoundary
+from hydroelastic.config.schema import Case, WallBoundarySpec
 
 BASE = """\
 name = "base"
@@ -100,7 +100,7 @@ def test_liquid_only_case():
 def test_defaults_are_filled():
     case = loads_case(BASE)
     assert case.domain.gravity == [0.0, -9.81]
-    assert case.boundaries.x_low == WallBoundary(slip=True)
+    assert case.boundaries.x_low == WallBoundarySpec(slip=True)
     assert case.boundaries.z_low is None
     assert case.output.fields_interval == pytest.approx(0.1)
     assert case.time.cfl == 0.25 and case.numerics.poisson == "mgpcg"
@@ -114,7 +114,7 @@ def test_3d_defaults():
     case = validate_case(data)
     assert case.domain.gravity == [0.0, 0.0, -9.81]
     assert case.cells == (20, 10, 10)
-    assert case.boundaries.z_high == WallBoundary(slip=True)
+    assert case.boundaries.z_high == WallBoundarySpec(slip=True)
     assert loads_case(dump_case(case)) == case
 
 
@@ -164,7 +164,7 @@ def test_override_creates_missing_tables():
     case = loads_case(BASE, overrides=["numerics.smagorinsky=0.1", "boundaries.y_high.slip=false",
                                        "probes.1.name=ke", "probes.1.quantity=kinetic_energy"])
     assert case.numerics.smagorinsky == 0.1
-    assert case.boundaries.y_high == WallBoundary(slip=False)
+    assert case.boundaries.y_high == WallBoundarySpec(slip=False)
     assert case.probes[1].quantity == "kinetic_energy"
 
 

@@ -331,7 +331,7 @@ def test_a_body_that_starts_moving_in_air_feels_no_force_pulse_before_contact(de
 
 from pathlib import Path  # noqa: E402
 
-from hydroelastic.io.case_loader import load_case  # noqa: E402
+from hydroelastic.config.loader import load_case  # noqa: E402
 from hydroelastic.simulation import Interrupted, run_case  # noqa: E402
 
 # the cylinder entry on a 1 cm grid, ring of 5 mm particles: about 20 fluid steps in 4 ms
@@ -391,7 +391,7 @@ def test_cylinder_entry_runs_through_the_cli_decelerates_and_rings(tmp_path):
 
 # --- bodies in case files: bad input answered in one line ------------------------------------------
 
-from hydroelastic.io.case_loader import CaseError  # noqa: E402
+from hydroelastic.config.loader import CaseError  # noqa: E402
 
 BAD_BODIES = [
     (["bodies.0.center=[0.6, 0.86]"], "outside or on the walls"),
@@ -535,7 +535,7 @@ figures = false
 def test_a_solid_only_case_runs_bodies_in_vacuum(tmp_path):
     # no [[fluids]]: bodies fall freely, y = y0 - g t^2 / 2 (the rigid one exactly, the elastic one's
     # centre of mass to round-off: its internal forces sum to zero)
-    from hydroelastic.io.case_loader import loads_case
+    from hydroelastic.config.loader import loads_case
     from hydroelastic.io.series import read_series
     summary = run_case(loads_case(SOLID_ONLY), tmp_path, progress=False)
     assert summary["steps"] == 20
@@ -551,7 +551,7 @@ def test_clamps_and_loads_from_the_case_file_bend_a_cantilever(tmp_path):
     # a rubber cantilever (L = 0.2 m, H = 0.02 m) clamped at its root, a tip load P: the static tip
     # deflection of Euler-Bernoulli in plane strain, P L^3 / (3 E' I): the beam oscillates about its
     # static shape (no damping), so the time-averaged drop of its centre of mass is the static one
-    from hydroelastic.io.case_loader import loads_case
+    from hydroelastic.config.loader import loads_case
     from hydroelastic.io.series import read_series
     text = SOLID_ONLY.replace("""[[bodies]]
 name = "stone"
@@ -598,7 +598,7 @@ loads = [{ lower = [0.435, 0.0], upper = [0.44, 1.0], force = [0.0, -0.2] }]""")
 
 def test_a_rigid_body_towed_in_x_falls_freely_in_y(tmp_path):
     # dofs: x prescribed at 0.5 m/s (towed), y free under gravity, angle fixed (METHOD.md section 5)
-    from hydroelastic.io.case_loader import loads_case
+    from hydroelastic.config.loader import loads_case
     from hydroelastic.io.series import read_series
     case = loads_case(SOLID_ONLY, overrides=['bodies.0.dofs={ x = { velocity = 0.5 }, angle = "fixed" }',
                                              "bodies.1.center=[0.7, 0.5]"])
@@ -610,7 +610,7 @@ def test_a_rigid_body_towed_in_x_falls_freely_in_y(tmp_path):
 
 
 def test_an_stl_body_that_is_not_closed_is_one_line_of_bad_input(tmp_path, monkeypatch):
-    from hydroelastic.io.case_loader import loads_case
+    from hydroelastic.config.loader import loads_case
     from hydroelastic.solid.mesh import write_stl
     v = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]]) * 0.1 + 0.2
     faces = [(0, 2, 1), (0, 3, 2), (4, 5, 6), (4, 6, 7), (0, 1, 5), (0, 5, 4), (1, 2, 6), (1, 6, 5), (2, 3, 7),
@@ -665,7 +665,7 @@ def test_the_dominant_strain_frequency_is_the_ringing_not_the_slow_deflection():
     # the paper-resolution cylinder entry: a slow deflection (15-35 Hz content in 0.1 s) that
     # decays after the impact, with weak ringing on top (291 Hz measured); a mean-only detrend
     # and a search from 2 cycles per window reported 20 Hz
-    from hydroelastic.io.body_figures import strain_spectrum
+    from hydroelastic.post.body_figures import strain_spectrum
     t = np.arange(0.0, 0.1, 2e-4)
     slow = 20e-6 * np.exp(-t / 0.03) + 8e-6 * np.sin(2 * np.pi * 15.0 * t)
     ring = 4e-6 * np.sin(2 * np.pi * 290.0 * t) * np.exp(-t / 0.04)

@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel
 
-from hydroelastic.io import config
-from hydroelastic.io.case_loader import builtin_cases, load_case
-from hydroelastic.io.schema_doc import REGENERATE, case_reference_markdown
+from hydroelastic.config import schema as config
+from hydroelastic.config.loader import builtin_cases, load_case
+from hydroelastic.config.schema_doc import REGENERATE, case_reference_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -20,7 +20,7 @@ def test_case_reference_is_up_to_date():
     page = DOCS / "case-file.md"
     assert page.exists(), f"docs/case-file.md is missing: run `{REGENERATE}`"
     assert page.read_text(encoding="utf-8") == case_reference_markdown(), (
-        f"docs/case-file.md differs from the schema in src/hydroelastic/io/config.py: regenerate it with `{REGENERATE}`")
+        f"docs/case-file.md differs from the schema in src/hydroelastic/config/schema.py: regenerate it with `{REGENERATE}`")
 
 
 def test_case_reference_lists_every_key():
@@ -46,7 +46,7 @@ def test_case_reference_lists_every_key():
 
 
 def test_case_reference_module_prints_the_page():
-    proc = subprocess.run([sys.executable, "-m", "hydroelastic.io.schema_doc"], capture_output=True, text=True,
+    proc = subprocess.run([sys.executable, "-m", "hydroelastic.config.schema_doc"], capture_output=True, text=True,
                           timeout=120, check=True)
     assert proc.stdout == case_reference_markdown()
 

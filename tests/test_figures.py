@@ -1,8 +1,8 @@
-"""The snapshot figure's velocity arrows (io/figures.py): one scale in m/s for every panel."""
+"""The snapshot figure's velocity arrows (post/figures.py): one scale in m/s for every panel."""
 import numpy as np
 import pytest
 
-from hydroelastic.io.figures import _liquid_arrows, _nice_speed
+from hydroelastic.post.figures import _liquid_arrows, _nice_speed
 
 
 @pytest.mark.parametrize("value, nice", [(0.48, 0.5), (0.14, 0.1), (2.6, 2.0), (3.6, 5.0), (8.0, 10.0),
@@ -27,7 +27,7 @@ def test_arrows_only_in_the_liquid_at_every_step_th_centre():
 @pytest.mark.parametrize("dimension, force, moment, volume", [(2, "N/m", "N m/m", "m^2 per unit depth"),
                                                                (3, "N", "N m", "m^3")])
 def test_series_panels_carry_the_si_unit_of_their_column(tmp_path, dimension, force, moment, volume):
-    from hydroelastic.io.figures import series_units
+    from hydroelastic.post.figures import series_units
     (tmp_path / "case.toml").write_text(
         f'[domain]\ndimension = {dimension}\n'
         '[[probes]]\nname = "p_below"\nquantity = "pressure"\n'

@@ -30,9 +30,9 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hydroelastic.io.case_loader import (CaseError, builtin_case_text, builtin_cases, dump_case, load_case,
+from hydroelastic.config.loader import (CaseError, builtin_case_text, builtin_cases, dump_case, load_case,
                                          loads_case)
-from hydroelastic.io.config import Case
+from hydroelastic.config.schema import Case
 
 NAMES = sorted(builtin_cases())
 TEXTS = {name: builtin_case_text(name) for name in NAMES}
@@ -353,7 +353,7 @@ def test_every_builtin_case_dumps_and_reloads(name):
 @FUZZ
 @given(st.dictionaries(st.text(max_size=12), st.one_of(st.integers(-5, 5), st.text(max_size=4)), max_size=4))
 def test_dumped_keys_read_back_as_the_same_keys(table):
-    from hydroelastic.io.case_loader import _emit_table
+    from hydroelastic.config.loader import _emit_table
 
     lines: list[str] = []
     _emit_table({"t": {"inner": table}}, [], lines)

@@ -448,7 +448,7 @@ def _dam_break_drift(overrides: list[str], steps: int, cfl: float):
 
     Asserts that phi ends in [0, 1]."""
     from hydroelastic.cases.builder import build_model
-    from hydroelastic.io.case_loader import load_case
+    from hydroelastic.config.loader import load_case
 
     model = build_model(load_case("dam-break", ["grid.dx=0.005715", *overrides]))
     v0 = model.liquid_volume()
@@ -507,7 +507,7 @@ def test_dam_break_with_particles_holds_its_liquid_with_the_added_variant():
     supports, the rest off the interface cells): with the volume correction, sum(phi) stays at its start to
     round-off over 60 steps with particles on; with "none" M2 adds 0.24 % (measured). To T = 6 at a / 40 the drift is
     0.000 % (verify dam-break, full; the issue's target 0.5 %)."""
-    from hydroelastic.io.case_loader import load_case
+    from hydroelastic.config.loader import load_case
 
     assert load_case("dam-break").numerics.particle_conservation == "added"
     drift = {conserve: _dam_break_drift(["numerics.free_surface_particles=true",

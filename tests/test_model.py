@@ -20,7 +20,7 @@ from hydroelastic.fluid.pressure import project
 from hydroelastic.grid.boundary import (BoundaryConditions, Outflow, Periodic, Wall, fill_scalar_halos,
                                         fill_velocity_halos)
 from hydroelastic.grid.staggered import FACES, StaggeredGrid
-from hydroelastic.io.case_loader import builtin_cases, load_case
+from hydroelastic.config.loader import builtin_cases, load_case
 from hydroelastic.model import Model, Numerics
 from hydroelastic.operators.staggered_ops import divergence_faces_to_centres
 

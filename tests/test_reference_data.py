@@ -1,4 +1,4 @@
-"""Reference data sets and a case's [[references]] (io/reference_data.py, io.config.Reference)."""
+"""Reference data sets and a case's [[references]] / [[profiles]] (config/datasets.py, post/references.py)."""
 from __future__ import annotations
 
 import json
@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from hydroelastic.cli import EXIT_OK, main
-from hydroelastic.io.case_loader import CaseError, load_case
-from hydroelastic.io.reference_data import (ReferenceSpec, builtin_data, compare_to_reference, describe,
-                                            load_reference, reference_summary)
+from hydroelastic.config.loader import CaseError, load_case
+from hydroelastic.config.datasets import builtin_data, load_reference
+from hydroelastic.config.schema import ProfileSpec
+from hydroelastic.post.references import compare_to_reference, describe, reference_summary
 from hydroelastic.io.series import read_series
 
 
@@ -69,7 +70,7 @@ def test_dam_break_run_draws_and_scores_its_front_against_martin_moyce(tmp_path)
     assert (out / "figures" / "front_reference.png").stat().st_size > 10_000
     r = json.loads((out / "summary.json").read_text())["references"]["front"]
     ref = load_case("dam-break").references[0]
-    data, _ = ReferenceSpec.from_mapping(ref).rows()
+    data, _ = ref.rows()
     s = read_series(out / "series.csv")
     T, Z = s["time"] * ref.time_scale, s["front"] * ref.value_scale
     inside = data[(data[:, 0] <= T[-1])]
@@ -90,18 +91,18 @@ def test_a_relative_data_path_is_kept_absolute_in_the_run(tmp_path, monkeypatch)
 
 # ----------------------------------------------------------------------------- profiles
 def test_profile_interpolates_between_the_columns_of_centres_either_side_of_the_line():
-    from hydroelastic.io.reference_data import ProfileSpec, sample_profile
+    from hydroelastic.post.references import sample_profile
     cells, spacing, origin = (4, 5, 1), (0.25, 0.2, 1.0), (0.0, 0.0, 0.0)
     xc = (np.arange(4) + 0.5) * 0.25
     yc = (np.arange(5) + 0.5) * 0.2
     u = 2.0 * xc[:, None, None] + 3.0 * yc[None, :, None]            # linear: interpolation is exact
     velocity = np.stack([u, -u, np.zeros_like(u)], axis=-1)
     fields = (origin, spacing, cells, {"velocity": velocity})
-    spec = ProfileSpec(name="u", quantity="velocity_x", point=(0.5, 0.3), axis="y", data="x.csv")
+    spec = ProfileSpec(name="u", quantity="velocity_x", point=[0.5, 0.3], axis="y", data="x.csv")
     position, values = sample_profile(fields, spec)                  # x = 0.5 m: on the face between columns
     np.testing.assert_allclose(position, yc)
     np.testing.assert_allclose(values, 2.0 * 0.5 + 3.0 * yc, rtol=1e-14)
-    across = ProfileSpec(name="v", quantity="velocity_y", point=(0.3, 0.45), axis="x", data="x.csv")
+    across = ProfileSpec(name="v", quantity="velocity_y", point=[0.3, 0.45], axis="x", data="x.csv")
     position, values = sample_profile(fields, across)
     np.testing.assert_allclose(values, -(2.0 * xc + 3.0 * 0.45), rtol=1e-14)
 
@@ -119,7 +120,7 @@ def test_bad_profiles_are_one_line_each():
 
 def test_cavity_run_draws_and_scores_its_centre_lines_against_ghia(tmp_path):
     """A coarse cavity (16 x 16 cells, 1 s): figures exist; summary.json's deviations are the last fields' own."""
-    from hydroelastic.io.reference_data import ProfileSpec, last_fields, sample_profile
+    from hydroelastic.post.references import last_fields, sample_profile
     from hydroelastic.io.vtk import read_vti
     out = tmp_path / "run"
     assert main(["run", "lid-driven-cavity", "--out", str(out), "--quiet", "--set", "grid.dx=0.0625",
@@ -130,9 +131,8 @@ def test_cavity_run_draws_and_scores_its_centre_lines_against_ghia(tmp_path):
     fields = read_vti(path)
     for profile in load_case("lid-driven-cavity").profiles:
         assert (out / "figures" / f"{profile.name}_profile.png").stat().st_size > 10_000
-        spec = ProfileSpec.from_mapping(profile)
-        data, _ = spec.rows()
-        x, y = sample_profile(fields, spec)
+        data, _ = profile.rows()
+        x, y = sample_profile(fields, profile)
         inside = data[(data[:, 0] >= x[0]) & (data[:, 0] <= x[-1])]
         deviation = np.interp(inside[:, 0], x, y) - inside[:, 1]
         entry = summary[profile.name]

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hydroelastic.cli import EXIT_INPUT, EXIT_OK, main
-from hydroelastic.io.case_loader import builtin_cases, load_case
+from hydroelastic.config.loader import builtin_cases, load_case
 from hydroelastic.io.series import read_series
 from hydroelastic.io.vtk import PvdCollection, read_vti
 

@@ -48,7 +48,7 @@ def variants() -> list[tuple[str, dict]]:
 
 def main() -> None:
     """Run every variant, write study.csv and study.png, print the table."""
-    from hydroelastic.io.figures import pyplot
+    from hydroelastic.post.plotting import pyplot
     from hydroelastic.verification.coupling import _cell_bins, binned, plot_slamming_references, slam
     from hydroelastic.verification.coupling_setup import campbell_weynberg
 

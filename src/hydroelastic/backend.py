@@ -87,14 +87,8 @@ def serial_kernel(fn):
     return numba.njit(cache=True, fastmath=FASTMATH)(fn)
 
 
-def kernels_cached(kernel=None) -> bool | None:
-    """Whether a compiled kernel has a valid entry in Numba's on-disk cache (None: cannot tell).
-
-    Default kernel: the multigrid smoother, which every fluid run compiles, so False means the
-    first run of this version of the code on this machine (or after an edit of that module).
-    """
-    if kernel is None:
-        from .fluid.poisson.multigrid import colour_pass as kernel
+def kernels_cached(kernel) -> bool | None:
+    """Whether a compiled kernel has a valid entry in Numba's on-disk cache (None: cannot tell)."""
     try:
         # Numba's cache index: empty when missing, written by another Numba version, or stale
         return bool(kernel._cache._cache_file._load_index())

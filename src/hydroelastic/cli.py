@@ -258,7 +258,7 @@ def _checkpoint_when(path: Path) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``hydroelastic run CASE``: load, override, run, report where the results are."""
-    from hydroelastic.io.case_loader import CaseError, load_case
+    from hydroelastic.config.loader import CaseError, load_case
 
     if args.resume is not None:
         if args.case is not None or args.out is not None:
@@ -300,8 +300,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         runtime = f", expected {case.expected_runtime}" if case.expected_runtime else ""
         verb = "resuming" if args.resume is not None else "running"
         print(f"{verb} {case.name}: {grid} cells, to t = {case.time.end:g} s{runtime}; output in {out}")
-        from hydroelastic.backend import kernels_cached
-        if kernels_cached() is False:
+        from hydroelastic.fluid.poisson import solver_kernels_cached
+        if solver_kernels_cached() is False:
             print("first run of this version here: compiling the numerical kernels before the first step "
                   "(once; they are cached for later runs; 1.5-2 minutes on 2 cores)", flush=True)
     start = time.perf_counter()
@@ -336,7 +336,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             elif isinstance(value, (int, str, bool)):
                 print(f"  {key}: {value}")
         if summary.get("references") or summary.get("profiles"):
-            from hydroelastic.io.reference_data import describe, describe_profile
+            from hydroelastic.post.references import describe, describe_profile
             for probe, entry in (summary.get("references") or {}).items():
                 print(f"  {describe(probe, entry)}")
             for name, entry in (summary.get("profiles") or {}).items():
@@ -351,7 +351,7 @@ def cmd_cases(args: argparse.Namespace) -> int:
     """``hydroelastic cases [--show NAME]``: list the built-in cases or print one."""
     import tomllib
 
-    from hydroelastic.io.case_loader import CaseError, builtin_case_text, builtin_cases, case_summary
+    from hydroelastic.config.loader import CaseError, builtin_case_text, builtin_cases, case_summary
 
     if args.show:
         try:
@@ -375,7 +375,7 @@ def cmd_cases(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------------------- plot
 def cmd_plot(args: argparse.Namespace) -> int:
     """``hydroelastic plot RUN_DIR``: redraw RUN_DIR/figures/*.png from series.csv and fields/."""
-    from hydroelastic.io.figures import make_run_figures
+    from hydroelastic.post.figures import make_run_figures
 
     run_dir = args.run_dir
     if not run_dir.is_dir():

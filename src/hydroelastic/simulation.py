@@ -367,7 +367,7 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
     ``stop_after_steps`` stops (with a checkpoint, raising :class:`Interrupted`) at that step.
     """
     from .cases.builder import build_model, build_probes
-    from .io.case_loader import dump_case
+    from .config.loader import dump_case
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -406,7 +406,7 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
     with threadpool_limits(limits=1, user_api="blas"):
         summary = sim.run()
     if model.bodies:
-        from .io.body_figures import body_summary
+        from .post.body_figures import body_summary
         extra = body_summary(out_dir)
         summary.update(extra)
         if "strain_dominant_frequency_hz" in extra:
@@ -414,12 +414,12 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
                     f"t = {extra['impact_time_s']:.4g} s; largest |strain| {extra['max_abs_strain']:.3g} at gauge "
                     f"{extra['max_strain_gauge']} (t = {extra['max_strain_time_s']:.4g} s)")
     if case.references:
-        from .io.reference_data import describe, reference_summary
+        from .post.references import describe, reference_summary
         summary["references"] = reference_summary(out_dir, case.references)
         for probe, entry in summary["references"].items():
             sim.log(describe(probe, entry))
     if case.profiles:
-        from .io.reference_data import describe_profile, profile_summary
+        from .post.references import describe_profile, profile_summary
         summary["profiles"] = profile_summary(out_dir, case.profiles)
         for name, entry in summary["profiles"].items():
             sim.log(describe_profile(name, entry))
@@ -427,7 +427,7 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
         # sim.run() wrote the run's own summary; the body, reference and profile entries join it once
         atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
     if case.output.figures:
-        from .io.figures import make_run_figures
+        from .post.figures import make_run_figures
         summary["figures"] = [str(p) for p in make_run_figures(out_dir)]
     summary["out_dir"] = str(out_dir)
     return summary

@@ -1,5 +1,7 @@
-"""Turn a validated case (``io.config.Case``) into a Model with its initial fields and probes."""
+"""Turn a validated case (``config.schema.Case``) into a Model with its initial fields and probes."""
 from __future__ import annotations
+
+import dataclasses
 
 import numpy as np
 
@@ -97,6 +99,21 @@ def build_grid(case) -> StaggeredGrid:
     return StaggeredGrid(tuple(cells), case.grid.dx, tuple(case.domain.lower), dimension=d)
 
 
+#: Model settings that no case key sets: Simulation derives them (solid_threads from numerics.threads and
+#: the bodies' particle count)
+DERIVED_NUMERICS = ("solid_threads",)
+
+
+def model_numerics(spec) -> Numerics:
+    """The Model's numerical settings from a case's validated ``[numerics]`` table, key for key.
+
+    The schema (``config.schema.NumericsSpec``) is the one source of every setting and its default;
+    each Model setting but :data:`DERIVED_NUMERICS` takes the case key of its name.
+    """
+    return Numerics(**{f.name: getattr(spec, f.name) for f in dataclasses.fields(Numerics)
+                       if f.name not in DERIVED_NUMERICS})
+
+
 def build_model(case) -> Model:
     """A Model initialised from a case: phases, regions painted in order, initial velocities, halos."""
     grid = build_grid(case)
@@ -112,16 +129,7 @@ def build_model(case) -> Model:
     else:
         liquid_props = PhaseProperties(liquid.density, liquid.viscosity)
     gas_props = PhaseProperties(gas.density, gas.viscosity, gas.sound_speed) if gas else liquid_props
-    n = case.numerics
-    numerics = Numerics(les=n.les, smagorinsky=n.smagorinsky, compressible_gas=n.compressible_gas,
-                        poisson=n.poisson, poisson_rtol=n.poisson_rtol, poisson_maxiter=n.poisson_maxiter,
-                        divergence_tolerance=n.divergence_tolerance,
-                        free_surface_particles=n.free_surface_particles, particles_per_cell=n.particles_per_cell,
-                        particle_band=n.particle_band, particle_refill_depth=n.particle_refill_depth,
-                        redistribute_every=n.redistribute_every, seed=n.seed,
-                        phi_scheme=n.phi_scheme, particle_conservation=n.particle_conservation,
-                        body_slip=n.body_slip, phi_volume_correction=n.phi_volume_correction,
-                        body_gas_compressible=n.body_gas_compressible, fsi_pressure=n.fsi_pressure)
+    numerics = model_numerics(case.numerics)
     model = Model(grid, boundary_conditions(case), gas_props, liquid_props, gravity=case.domain.gravity,
                   numerics=numerics)
     model.fluid = bool(fluids)

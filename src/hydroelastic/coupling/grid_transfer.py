@@ -49,8 +49,8 @@ import math
 import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, prange, serial_kernel
+from ..grid.interpolation import storage_origin, trilinear
 from ..grid.staggered import CENTRE, FACES, StaggeredGrid
-from ..interface.levelset import storage_origin, trilinear
 from ..operators.staggered_ops import velocity_faces_to_location
 from ..solid.kernels import SUPPORT, _w
 

@@ -12,8 +12,9 @@ Moving the particles with the same velocity and over the same interval as phi ke
 in step; METHOD.md step 9 moves them after the projection in u^{n+1}, which would let them
 lag phi by one step at the next correction.
 """
+from ..grid.interpolation import interpolate_centres
 from .correction import correct_liquid_fraction, particle_estimate
-from .levelset import InterfaceBand, interpolate_centres, signed_distance_band
+from .levelset import InterfaceBand, signed_distance_band
 from .particles import FreeSurfaceParticles, RedistributionReport, velocity_at_points
 
 __all__ = ["FreeSurfaceParticles", "RedistributionReport", "correct_liquid_fraction", "particle_estimate",

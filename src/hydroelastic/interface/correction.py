@@ -104,8 +104,9 @@ import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange, serial_kernel
 from ..fluid.volume_correction import interface_shift
+from ..grid.interpolation import storage_origin
 from ..grid.staggered import StaggeredGrid
-from .levelset import enclosed_volume, signed_distance_band, storage_origin
+from .levelset import enclosed_volume, signed_distance_band
 from .particles import FreeSurfaceParticles
 
 METHODS = ("distance", "kernel")

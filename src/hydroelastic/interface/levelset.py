@@ -38,59 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange, serial_kernel
+from ..grid.interpolation import storage_origin, trilinear
 from ..grid.staggered import CENTRE, StaggeredGrid
-
-
-# ----------------------------------------------------------------------------- geometry helpers
-def storage_origin(grid: StaggeredGrid, location: str = CENTRE) -> np.ndarray:
-    """Coordinates (m) of storage index (0, 0, 0) of the points at ``location`` (3 numbers)."""
-    return np.array([grid.coordinates(location)[a][0] for a in range(3)], dtype=FLOAT)
-
-
-@cell_kernel
-def trilinear(a, x, y, z, ox, oy, oz, inv_dx, sz):
-    """Trilinear (bilinear when sz = 0) interpolant of array a at (x, y, z) (m); storage index 0 at (ox, oy, oz).
-
-    Indices are clamped to the array, fractions are not: outside it the interpolant extends
-    linearly, so a linear field is reproduced everywhere.
-    """
-    n0, n1, n2 = a.shape
-    sx = (x - ox) * inv_dx
-    sy = (y - oy) * inv_dx
-    i = min(max(int(np.floor(sx)), 0), n0 - 2)
-    j = min(max(int(np.floor(sy)), 0), n1 - 2)
-    tx = sx - i
-    ty = sy - j
-    k, tz = 0, 0.0
-    if sz != 0:
-        szf = (z - oz) * inv_dx
-        k = min(max(int(np.floor(szf)), 0), n2 - 2)
-        tz = szf - k
-    k1 = k + sz
-    c00 = a[i, j, k] + tx * (a[i + 1, j, k] - a[i, j, k])
-    c10 = a[i, j + 1, k] + tx * (a[i + 1, j + 1, k] - a[i, j + 1, k])
-    c01 = a[i, j, k1] + tx * (a[i + 1, j, k1] - a[i, j, k1])
-    c11 = a[i, j + 1, k1] + tx * (a[i + 1, j + 1, k1] - a[i, j + 1, k1])
-    c0 = c00 + ty * (c10 - c00)
-    c1 = c01 + ty * (c11 - c01)
-    return c0 + tz * (c1 - c0)
-
-
-@loop_driver
-def _interpolate_kernel(a, points, out, ox, oy, oz, inv_dx, sz):
-    """Trilinear interpolant of a at every point (rows of points, m) into out."""
-    for n in prange(points.shape[0]):
-        out[n] = trilinear(a, points[n, 0], points[n, 1], points[n, 2], ox, oy, oz, inv_dx, sz)
-
-
-def interpolate_centres(grid: StaggeredGrid, a: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Trilinear (2D: bilinear) interpolant of the cell-centred array ``a`` (halos filled) at points (N, 3) m."""
-    o = storage_origin(grid, CENTRE)
-    out = np.empty(points.shape[0], dtype=FLOAT)
-    if points.shape[0]:
-        _interpolate_kernel(a, np.ascontiguousarray(points, dtype=FLOAT), out, o[0], o[1], o[2],
-                            1.0 / grid.dx, grid.sz)
-    return out
 
 
 # ----------------------------------------------------------------------------- kernels

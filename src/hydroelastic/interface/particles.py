@@ -48,8 +48,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..backend import FLOAT, loop_driver, loop_index, particle_kernel, prange
+from ..grid.interpolation import storage_origin, trilinear
 from ..grid.staggered import FACES, StaggeredGrid
-from .levelset import InterfaceBand, enclosed_volume, signed_distance_band, storage_origin, trilinear
+from .levelset import InterfaceBand, enclosed_volume, signed_distance_band
 
 #: Target particles per band cell by dimension (METHOD.md section 3).
 DEFAULT_PER_CELL = {2: 4, 3: 8}

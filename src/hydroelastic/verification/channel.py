@@ -7,7 +7,7 @@ from ..fluid.phases import PhaseProperties
 from ..grid.boundary import BoundaryConditions, Inflow, Outflow, Wall
 from ..grid.staggered import FACES, StaggeredGrid
 from ..model import Model, Numerics
-from ..io.figures import pyplot
+from ..post.plotting import pyplot
 from .base import Metric, VerificationResult, register
 
 HEIGHT = 1.0     # m, channel height H

@@ -124,7 +124,7 @@ import numpy as np
 
 from ..coupling.fsi import surface_pressure_force
 from ..coupling.grid_transfer import pressure_at_points
-from ..io.figures import pyplot
+from ..post.figures import pyplot
 from ..model import Numerics
 from ..solid import shapes
 from .base import Metric, VerificationResult, progress, register

@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.figures import pyplot
-from ..io.reference_data import load_reference
+from ..post.plotting import pyplot
+from ..config.datasets import load_reference
 from .base import Metric, VerificationResult, progress, register
 
 A = 0.05715          # m, column width a (Martin & Moyce's 2.25 in column, height 2a)
@@ -54,7 +54,7 @@ def _reference() -> np.ndarray:
 
 def _run(cells_across: int, t_end: float, particles: bool, scheme: str | None = None,
          extra: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
-    from ..io.case_loader import load_case
+    from ..config.loader import load_case
     from ..io.series import read_series
     from ..simulation import run_case
 

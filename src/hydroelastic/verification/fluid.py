@@ -10,7 +10,7 @@ from ..grid.boundary import BoundaryConditions, Outflow, Periodic, Wall
 from ..grid.staggered import CENTRE, FACES, StaggeredGrid
 from ..io.probes import sample
 from ..model import Model, Numerics
-from ..io.figures import pyplot
+from ..post.plotting import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 

@@ -128,10 +128,10 @@ from ..fluid.thinc import thinc_advect
 from ..grid.boundary import BoundaryConditions, fill_scalar_halos
 from ..grid.staggered import CENTRE, StaggeredGrid
 from ..interface.correction import correct_liquid_fraction
-from ..interface.levelset import interpolate_centres
+from ..grid.interpolation import interpolate_centres
 from ..interface.particles import FreeSurfaceParticles
 from ..operators.staggered_ops import velocity_faces_to_location
-from ..io.figures import pyplot
+from ..post.plotting import pyplot
 from .base import Metric, VerificationResult, progress, register
 
 CFL = 0.25                 # METHOD.md section 2: advective CFL <= 0.25

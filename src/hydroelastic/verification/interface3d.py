@@ -41,7 +41,7 @@ from ..fluid.thinc import thinc_advect
 from ..grid.boundary import BoundaryConditions, fill_scalar_halos
 from ..grid.staggered import CENTRE, StaggeredGrid
 from ..interface.correction import correct_liquid_fraction
-from ..interface.levelset import interpolate_centres
+from ..grid.interpolation import interpolate_centres
 from ..interface.particles import FreeSurfaceParticles
 from ..operators.staggered_ops import velocity_faces_to_location
 from .base import Metric, VerificationResult, progress, register
@@ -204,7 +204,7 @@ def dam_break_3d_case(cells_across: int, depth_cells: int, t_end: float, scheme:
     """
     import tomllib
 
-    from ..io.case_loader import builtin_case_text, validate_case
+    from ..config.loader import builtin_case_text, validate_case
     from .dam_break import A
 
     data = tomllib.loads(builtin_case_text("dam-break"))

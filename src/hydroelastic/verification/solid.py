@@ -21,7 +21,7 @@ import numpy as np
 
 from ..solid import Material, ParticleSet, SPHSolid, annulus, box
 from ..solid.ring_theory import hoppe_frequency, timoshenko_ring_frequency
-from ..io.figures import pyplot
+from ..post.plotting import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 # --- shared ---------------------------------------------------------------------------------

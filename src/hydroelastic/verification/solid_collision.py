@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..io.figures import pyplot
+from ..post.figures import pyplot
 from ..solid import Material, ParticleSet, SPHSolid, annulus, neighbour_list
 from .base import Metric, VerificationResult, register
 

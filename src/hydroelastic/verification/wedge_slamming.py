@@ -45,7 +45,7 @@ import math
 import numpy as np
 from scipy import integrate, optimize
 
-from ..io.figures import pyplot
+from ..post.figures import pyplot
 from ..solid import shapes
 from .base import Metric, VerificationResult, progress, register
 from .coupling import DRIVEN_SPACING, SLAM_SPEED, SLAM_TANK, driven_body, driven_forces

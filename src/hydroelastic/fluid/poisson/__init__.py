@@ -15,35 +15,11 @@ out of b and returns the zero-mean solution.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
-
-import numpy as np
-
-from .multigrid import MGPCGSolver
+from ...backend import kernels_cached
+from .multigrid import MGPCGSolver, colour_pass
 from .operator import apply_operator, assemble_matrix
 from .pyamg_solver import PyAMGSolver
-
-
-@dataclass
-class SolveInfo:
-    """Result of a solve: p, iteration count, relative residual, timings (s)."""
-
-    p: np.ndarray
-    iterations: int
-    residual: float  # ||b - A p||_2 / ||b||_2 (b projected to zero mean if A is singular)
-    converged: bool
-    setup_seconds: float
-    solve_seconds: float
-
-
-class PoissonSolver(Protocol):
-    """What every registered pressure solver provides."""
-
-    def solve(self, beta_x, beta_y, beta_z, b, dx, bc, kappa=None, x0=None,
-              rtol=1e-8, maxiter=200) -> SolveInfo:
-        """Solve A p = b on the cell grid to relative residual rtol."""
-        ...
+from .solver import PoissonSolver, SolveInfo
 
 
 #: Registered solvers by name; the first is the default.
@@ -71,3 +47,12 @@ def make_solver(name: str = DEFAULT_SOLVER, **options) -> PoissonSolver:
 
 __all__ = ["SOLVERS", "DEFAULT_SOLVER", "PoissonSolver", "SolveInfo", "apply_operator",
            "assemble_matrix", "make_solver", "register_solver"]
+
+
+def solver_kernels_cached() -> bool | None:
+    """Whether the multigrid smoother is in Numba's on-disk cache (None: cannot tell).
+
+    Every fluid run compiles it, so False means the first run of this version of the code on this
+    machine (or after an edit of that module).
+    """
+    return kernels_cached(colour_pass)

@@ -49,6 +49,7 @@ from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, loop_index, pl
 from .operator import (apply_flat, check_shapes, fill_diagonal,
                        fill_fine_coefficients, is_singular, neighbour_sum, neighbour_sum_2d, parse_bc,
                        threaded)
+from .solver import SolveInfo
 
 # Columns of the per-level integer table ``lv``.
 NX, NY, NZ, OFF, CXF, CYF, CZF, SPLIT, CONFLICT, SIDE = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
@@ -608,7 +609,6 @@ class MGPCGSolver:
 
     def solve(self, beta_x, beta_y, beta_z, b, dx, bc, kappa=None, x0=None, rtol=1e-8, maxiter=200):
         """Solve A p = b (p in the units of b*dx^2/beta, Pa for M5) to relative residual rtol."""
-        from . import SolveInfo
 
         t0 = time.perf_counter()
         nx, ny, nz, threed = check_shapes(beta_x, beta_y, beta_z, b.shape)

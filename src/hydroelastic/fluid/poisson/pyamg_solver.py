@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from .operator import assemble_matrix, check_shapes, is_singular, parse_bc
+from .solver import SolveInfo
 
 
 class PyAMGSolver:
@@ -28,7 +29,6 @@ class PyAMGSolver:
         """Solve A p = b to relative residual rtol (p in the units of b*dx^2/beta, Pa for M5)."""
         import pyamg
 
-        from . import SolveInfo
 
         t0 = time.perf_counter()
         nx, ny, nz, threed = check_shapes(beta_x, beta_y, beta_z, b.shape)

@@ -4,7 +4,7 @@ Every key of every table is listed with its type, unit, default, allowed range a
 schema states them; the boundary kinds (a union chosen by ``type``), the region shapes and the probe
 quantities get their own tables. Regenerate the page after changing the schema::
 
-    python -m hydroelastic.io.schema_doc > docs/case-file.md
+    python -m hydroelastic.config.schema_doc > docs/case-file.md
 
 ``tests/test_docs.py`` fails while the page and the schema disagree.
 """
@@ -20,10 +20,10 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
-from hydroelastic.io import config
-from hydroelastic.io.config import Case
+from hydroelastic.config import schema
+from hydroelastic.config.schema import Case
 
-REGENERATE = "python -m hydroelastic.io.schema_doc > docs/case-file.md"
+REGENERATE = "python -m hydroelastic.config.schema_doc > docs/case-file.md"
 
 __all__ = ["REGENERATE", "case_reference_markdown"]
 
@@ -229,7 +229,7 @@ def _section(name: str, info: FieldInfo, model: type[BaseModel]) -> list[str]:
     else:
         meta.append("Optional: left out, every key takes its default.")
     lines += [" ".join(meta), ""]
-    if model is config.Boundaries:
+    if model is schema.BoundariesSpec:
         return lines + _boundaries_section(model)
     if model is _Untyped:
         return lines[:2] + [f"{_cell(_doc(info)).capitalize()}: a case with any `{heading}` entry is refused.", ""]
@@ -237,9 +237,9 @@ def _section(name: str, info: FieldInfo, model: type[BaseModel]) -> list[str]:
     checks = _checks(model)
     if checks:
         lines += ["", "Rules: " + " ".join(checks)]
-    if model is config.Region:
+    if model is schema.RegionSpec:
         lines += ["", *_shapes_table()]
-    if model is config.Probe:
+    if model is schema.ProbeSpec:
         lines += ["", *_quantities_table()]
     return lines + [""]
 
@@ -267,7 +267,7 @@ def _boundaries_section(model: type[BaseModel]) -> list[str]:
 def _shapes_table() -> list[str]:
     """Which keys each region shape takes."""
     lines = ["### Shapes", "", "| `shape` | keys it takes |", "|---|---|"]
-    for shape, keys in config.SHAPE_KEYS.items():
+    for shape, keys in schema.SHAPE_KEYS.items():
         lines.append(f"| `{shape}` | {', '.join(f'`{k}`' for k in keys)} |")
     return lines + ["", "A shape takes only its own keys (and `phase`, `velocity`)."]
 
@@ -276,9 +276,9 @@ def _quantities_table() -> list[str]:
     """The probe quantities by kind, with the unit of their series.csv column."""
     from hydroelastic.io.probes import UNITS
 
-    kinds = [(config.POINT_QUANTITIES, "point", "the value at `point` (interpolated)"),
-             (config.LINE_QUANTITIES, "line", "along a line from `point` (see `point` above)"),
-             (config.GLOBAL_QUANTITIES, "global", "over the whole domain: no `point`")]
+    kinds = [(schema.POINT_QUANTITIES, "point", "the value at `point` (interpolated)"),
+             (schema.LINE_QUANTITIES, "line", "along a line from `point` (see `point` above)"),
+             (schema.GLOBAL_QUANTITIES, "global", "over the whole domain: no `point`")]
     lines = ["### Quantities", "", "| `quantity` | kind | unit | where |", "|---|---|---|---|"]
     for names, kind, where in kinds:
         for q in names:
@@ -287,12 +287,12 @@ def _quantities_table() -> list[str]:
 
 
 def case_reference_markdown() -> str:
-    """The case-file reference as Markdown, generated from :class:`hydroelastic.io.config.Case`."""
+    """The case-file reference as Markdown, generated from :class:`hydroelastic.config.schema.Case`."""
     tables = {n: i for n, i in Case.model_fields.items() if _table_model(i) is not None}
     lines = [
         "# Case-file reference",
         "",
-        f"<!-- Generated from src/hydroelastic/io/config.py by `{REGENERATE}`; do not edit by hand. -->",
+        f"<!-- Generated from src/hydroelastic/config/schema.py by `{REGENERATE}`; do not edit by hand. -->",
         "",
         "A case file is TOML. Every key is checked against this schema when the case loads: an unknown key, a "
         "wrong type or a value out of range stops the run with one line naming the key, the value and what is "

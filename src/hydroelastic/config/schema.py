@@ -13,11 +13,14 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+import numpy as np
+from pydantic import Field, field_validator, model_validator
 
-NO_VALUE = object()  # marks a problem that has no single offending value to print
+from .bodies import BodySpec, body_problems
+from .common import AXES, NO_VALUE, CaseProblems, SpecModel, short_float, spec_field
+from .datasets import builtin_data, load_reference
 
-AXES = "xyz"
+
 FACES = ("x_low", "x_high", "y_low", "y_high", "z_low", "z_high")
 POINT_QUANTITIES = ("pressure", "velocity_x", "velocity_y", "velocity_z", "speed", "phi_liquid", "density")
 LINE_QUANTITIES = ("liquid_front", "liquid_height")
@@ -32,38 +35,13 @@ MAX_DENSITY_RATIO = 1e5  # largest density ratio between phases (bodies included
 MAX_CELLS_LIMIT = 1_000_000_000  # grid.max_cells may be raised up to this, never further
 
 
-class CaseProblems(ValueError):
-    """One or more problems found by a validator: ``problems`` is a list of (relative key, value, message)."""
-
-    def __init__(self, problems: list[tuple[str, Any, str]]):
-        self.problems = list(problems)
-        super().__init__("; ".join(f"{k}: {m}" if k else m for k, _, m in self.problems))
-
-
-def _field(default: Any = ..., *, unit: str, doc: str, **constraints: Any) -> Any:
-    """A pydantic Field whose description ends with its unit in brackets ('1' = dimensionless)."""
-    text = f"{doc} [{unit}]" if unit else doc
-    return Field(default, description=text, json_schema_extra={"unit": unit}, **constraints)
-
-
-def _fmt(v: float) -> str:
-    """A float as short text (6 significant digits)."""
-    return f"{v:.6g}"
-
-
-class _Model(BaseModel):
-    """Common settings: unknown keys are errors, no silent type coercion, floats must be finite."""
-
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
-
-
-class Domain(_Model):
+class DomainSpec(SpecModel):
     """The box the grid fills, and gravity."""
 
-    dimension: Literal[2, 3] = _field(unit="1", doc="number of space dimensions: 2 or 3")
-    lower: list[float] = _field(unit="m", doc="lower corner of the domain, one coordinate per dimension")
-    upper: list[float] = _field(unit="m", doc="upper corner of the domain, each coordinate above lower's")
-    gravity: list[float] | None = _field(
+    dimension: Literal[2, 3] = spec_field(unit="1", doc="number of space dimensions: 2 or 3")
+    lower: list[float] = spec_field(unit="m", doc="lower corner of the domain, one coordinate per dimension")
+    upper: list[float] = spec_field(unit="m", doc="upper corner of the domain, each coordinate above lower's")
+    gravity: list[float] | None = spec_field(
         None, unit="m/s^2", doc="gravitational acceleration vector; default (0, -9.81) in 2D, (0, 0, -9.81) in 3D")
 
     @field_validator("dimension", mode="before")
@@ -75,7 +53,7 @@ class Domain(_Model):
         return value
 
     @model_validator(mode="after")
-    def _check(self) -> Domain:
+    def _check(self) -> DomainSpec:
         """Vector lengths match the dimension, upper > lower, gravity filled in."""
         d, problems = self.dimension, []
         for key in ("lower", "upper", "gravity"):
@@ -85,8 +63,8 @@ class Domain(_Model):
         if not problems:
             for axis, (lo, hi) in enumerate(zip(self.lower, self.upper)):
                 if not hi > lo:
-                    problems.append(("upper", self.upper, f"upper {AXES[axis]} ({_fmt(hi)} m) must exceed "
-                                                          f"lower {AXES[axis]} ({_fmt(lo)} m)"))
+                    problems.append(("upper", self.upper, f"upper {AXES[axis]} ({short_float(hi)} m) must exceed "
+                                                          f"lower {AXES[axis]} ({short_float(lo)} m)"))
                 elif not math.isfinite(hi - lo):
                     problems.append(("upper", self.upper, "domain size is not a finite number"))
         if problems:
@@ -101,49 +79,49 @@ class Domain(_Model):
         return [hi - lo for lo, hi in zip(self.lower, self.upper)]
 
 
-class Grid(_Model):
+class GridSpec(SpecModel):
     """The uniform Cartesian staggered grid."""
 
-    dx: float = _field(unit="m", doc="cell size, the same along every axis; domain lengths / dx must be whole, "
+    dx: float = spec_field(unit="m", doc="cell size, the same along every axis; domain lengths / dx must be whole, "
                        f"with at least {MIN_CELLS} cells along each axis", gt=0)
-    max_cells: int = _field(50_000_000, unit="1", doc="guard: refuse a grid with more cells than this (about 0.5 kB "
+    max_cells: int = spec_field(50_000_000, unit="1", doc="guard: refuse a grid with more cells than this (about 0.5 kB "
                             "of memory per cell)", gt=0, le=MAX_CELLS_LIMIT)
 
 
-class Time(_Model):
+class TimeSpec(SpecModel):
     """End time and time-step control."""
 
-    end: float = _field(unit="s", doc="end time of the run", gt=0)
-    cfl: float = _field(0.25, unit="1", doc="advective CFL number, 0 < cfl <= 1", gt=0, le=1)
-    gas_cfl: float | None = _field(None, unit="1", doc="advective CFL number on the faces of pure gas (neither "
+    end: float = spec_field(unit="s", doc="end time of the run", gt=0)
+    cfl: float = spec_field(0.25, unit="1", doc="advective CFL number, 0 < cfl <= 1", gt=0, le=1)
+    gas_cfl: float | None = spec_field(None, unit="1", doc="advective CFL number on the faces of pure gas (neither "
                                    "neighbouring cell at least half liquid or solid); default: time.cfl. Fast air "
                                    "(a cushion escaping under a slamming body, spray) then sets a longer step than "
                                    "the liquid's own; CIP needs the departure point in the upwind cell, so at most "
                                    "0.9 (0.5 with numerics.phi_scheme = 'thinc')", gt=0, le=0.9)
-    max_dt: float = _field(1e-3, unit="s", doc="largest time step allowed", gt=0)
-    min_dt: float = _field(1e-10, unit="s", doc="time-step floor: a step below it counts as divergence", gt=0)
-    adaptive: bool = _field(True, unit="", doc="adapt the step to the CFL, viscous and gravity limits")
+    max_dt: float = spec_field(1e-3, unit="s", doc="largest time step allowed", gt=0)
+    min_dt: float = spec_field(1e-10, unit="s", doc="time-step floor: a step below it counts as divergence", gt=0)
+    adaptive: bool = spec_field(True, unit="", doc="adapt the step to the CFL, viscous and gravity limits")
 
     @model_validator(mode="after")
-    def _check(self) -> Time:
+    def _check(self) -> TimeSpec:
         """The floor lies below the ceiling."""
         if not self.min_dt < self.max_dt:
-            raise CaseProblems([("min_dt", self.min_dt, f"must be smaller than time.max_dt = {_fmt(self.max_dt)} s")])
+            raise CaseProblems([("min_dt", self.min_dt, f"must be smaller than time.max_dt = {short_float(self.max_dt)} s")])
         return self
 
 
-class Fluid(_Model):
+class FluidSpec(SpecModel):
     """One fluid phase: at most one gas and one liquid per case."""
 
-    name: str = _field(unit="", doc="a name for the fluid, e.g. 'water'", min_length=1, max_length=64)
-    phase: Literal["gas", "liquid"] = _field(unit="", doc="which phase the fluid is: 'gas' or 'liquid'")
-    density: float = _field(unit="kg/m^3", doc="density", gt=0)
-    viscosity: float = _field(unit="Pa s", doc="dynamic viscosity", ge=0)
-    sound_speed: float | None = _field(
+    name: str = spec_field(unit="", doc="a name for the fluid, e.g. 'water'", min_length=1, max_length=64)
+    phase: Literal["gas", "liquid"] = spec_field(unit="", doc="which phase the fluid is: 'gas' or 'liquid'")
+    density: float = spec_field(unit="kg/m^3", doc="density", gt=0)
+    viscosity: float = spec_field(unit="Pa s", doc="dynamic viscosity", ge=0)
+    sound_speed: float | None = spec_field(
         None, unit="m/s", doc="speed of sound, gas only: enables C-CUP's compressibility term (M5)", gt=0)
 
     @model_validator(mode="after")
-    def _check(self) -> Fluid:
+    def _check(self) -> FluidSpec:
         """Only a gas may have a sound speed."""
         if self.sound_speed is not None and self.phase == "liquid":
             raise CaseProblems([("sound_speed", self.sound_speed,
@@ -151,26 +129,26 @@ class Fluid(_Model):
         return self
 
 
-class Region(_Model):
+class RegionSpec(SpecModel):
     """A shape filled with one phase at t = 0; later regions overwrite earlier ones.
 
     A shape may reach past the domain (the part outside is cut off) but must overlap it.
     """
 
-    phase: Literal["gas", "liquid"] = _field(unit="", doc="the phase that fills the shape")
-    shape: Literal["box", "circle", "sphere", "polygon", "half-space"] = _field(unit="", doc="kind of shape")
-    lower: list[float] | None = _field(None, unit="m", doc="box: lower corner")
-    upper: list[float] | None = _field(None, unit="m", doc="box: upper corner")
-    center: list[float] | None = _field(None, unit="m", doc="circle (2D) or sphere (3D): centre")
-    radius: float | None = _field(None, unit="m", doc="circle or sphere: radius", gt=0)
-    points: list[list[float]] | None = _field(None, unit="m", doc="polygon (2D): vertices [[x, y], ...], >= 3")
-    point: list[float] | None = _field(None, unit="m", doc="half-space: a point on its bounding plane")
-    normal: list[float] | None = _field(
+    phase: Literal["gas", "liquid"] = spec_field(unit="", doc="the phase that fills the shape")
+    shape: Literal["box", "circle", "sphere", "polygon", "half-space"] = spec_field(unit="", doc="kind of shape")
+    lower: list[float] | None = spec_field(None, unit="m", doc="box: lower corner")
+    upper: list[float] | None = spec_field(None, unit="m", doc="box: upper corner")
+    center: list[float] | None = spec_field(None, unit="m", doc="circle (2D) or sphere (3D): centre")
+    radius: float | None = spec_field(None, unit="m", doc="circle or sphere: radius", gt=0)
+    points: list[list[float]] | None = spec_field(None, unit="m", doc="polygon (2D): vertices [[x, y], ...], >= 3")
+    point: list[float] | None = spec_field(None, unit="m", doc="half-space: a point on its bounding plane")
+    normal: list[float] | None = spec_field(
         None, unit="1", doc="half-space: plane normal; the phase fills where (x - point).normal < 0")
-    velocity: list[float] | None = _field(None, unit="m/s", doc="initial velocity inside the region")
+    velocity: list[float] | None = spec_field(None, unit="m/s", doc="initial velocity inside the region")
 
     @model_validator(mode="after")
-    def _check(self) -> Region:
+    def _check(self) -> RegionSpec:
         """The keys the shape needs are given; keys of other shapes are not."""
         needed, problems = SHAPE_KEYS[self.shape], []
         for key in GEOMETRY_KEYS:
@@ -184,26 +162,26 @@ class Region(_Model):
         return self
 
 
-class WallBoundary(_Model):
+class WallBoundarySpec(SpecModel):
     """A solid wall: no-slip (default) or free-slip, optionally moving along itself."""
 
-    type: Literal["wall"] = _field("wall", unit="", doc="boundary kind")
-    slip: bool = _field(False, unit="", doc="free-slip (true) or no-slip (false)")
-    velocity: list[float] | None = _field(
+    type: Literal["wall"] = spec_field("wall", unit="", doc="boundary kind")
+    slip: bool = spec_field(False, unit="", doc="free-slip (true) or no-slip (false)")
+    velocity: list[float] | None = spec_field(
         None, unit="m/s", doc="tangential wall velocity (e.g. a moving lid); its normal component must be 0")
 
 
-class InflowBoundary(_Model):
+class InflowBoundarySpec(SpecModel):
     """A prescribed inflow velocity: constant (with a ramp) or a table in time."""
 
-    type: Literal["inflow"] = _field(unit="", doc="boundary kind")
-    velocity: list[float] | None = _field(None, unit="m/s", doc="inflow velocity vector (or give table)")
-    ramp_time: float = _field(0.0, unit="s", doc="linear ramp of velocity from 0 over this time", ge=0)
-    table: list[list[float]] | None = _field(
+    type: Literal["inflow"] = spec_field(unit="", doc="boundary kind")
+    velocity: list[float] | None = spec_field(None, unit="m/s", doc="inflow velocity vector (or give table)")
+    ramp_time: float = spec_field(0.0, unit="s", doc="linear ramp of velocity from 0 over this time", ge=0)
+    table: list[list[float]] | None = spec_field(
         None, unit="s, m/s", doc="rows [t, u, v(, w)], piecewise-linear in time (or give velocity)")
 
     @model_validator(mode="after")
-    def _check(self) -> InflowBoundary:
+    def _check(self) -> InflowBoundarySpec:
         """Exactly one of velocity and table; table times increase."""
         if self.velocity is None and self.table is None:
             raise CaseProblems([("", NO_VALUE, "an inflow needs either velocity or table (exactly one)")])
@@ -219,33 +197,33 @@ class InflowBoundary(_Model):
         return self
 
 
-class OutflowBoundary(_Model):
+class OutflowBoundarySpec(SpecModel):
     """An open boundary held at a reference pressure."""
 
-    type: Literal["outflow"] = _field(unit="", doc="boundary kind")
-    pressure: float = _field(0.0, unit="Pa", doc="reference pressure at the boundary")
-    absorb_liquid: bool = _field(False, unit="",
+    type: Literal["outflow"] = spec_field(unit="", doc="boundary kind")
+    pressure: float = spec_field(0.0, unit="Pa", doc="reference pressure at the boundary")
+    absorb_liquid: bool = spec_field(False, unit="",
                                  doc="liquid reaching the face leaves the domain: its fraction is set to 0 in the two "
                                      "cells next to it (an open lid over a splash; the volume taken is in "
                                      "summary.json as liquid_absorbed). Not for a face water should flow out through")
 
 
-class PeriodicBoundary(_Model):
+class PeriodicBoundarySpec(SpecModel):
     """Periodic: must be set on both faces of an axis."""
 
-    type: Literal["periodic"] = _field(unit="", doc="boundary kind")
+    type: Literal["periodic"] = spec_field(unit="", doc="boundary kind")
 
 
-Boundary = Annotated[Union[WallBoundary, InflowBoundary, OutflowBoundary, PeriodicBoundary],
+BoundarySpec = Annotated[Union[WallBoundarySpec, InflowBoundarySpec, OutflowBoundarySpec, PeriodicBoundarySpec],
                      Field(discriminator="type")]
-BOUNDARY_TYPES = {"wall": WallBoundary, "inflow": InflowBoundary, "outflow": OutflowBoundary,
-                  "periodic": PeriodicBoundary}
+BOUNDARY_TYPES = {"wall": WallBoundarySpec, "inflow": InflowBoundarySpec, "outflow": OutflowBoundarySpec,
+                  "periodic": PeriodicBoundarySpec}
 DEFAULT_FACE = {"type": "wall", "slip": True}
 
 
-def _free_slip_wall() -> WallBoundary:
+def _free_slip_wall() -> WallBoundarySpec:
     """The default face: a free-slip wall."""
-    return WallBoundary(slip=True)
+    return WallBoundarySpec(slip=True)
 
 
 def _face(axis: str, side: str) -> Any:
@@ -254,53 +232,53 @@ def _face(axis: str, side: str) -> Any:
                  json_schema_extra={"unit": ""})
 
 
-class Boundaries(_Model):
+class BoundariesSpec(SpecModel):
     """Boundary condition on each face of the domain, chosen by ``type``."""
 
-    x_low: Boundary = _face("x", "low")
-    x_high: Boundary = _face("x", "high")
-    y_low: Boundary = _face("y", "low")
-    y_high: Boundary = _face("y", "high")
-    z_low: Boundary | None = Field(None, description="the low z face (3D only); default free-slip wall",
+    x_low: BoundarySpec = _face("x", "low")
+    x_high: BoundarySpec = _face("x", "high")
+    y_low: BoundarySpec = _face("y", "low")
+    y_high: BoundarySpec = _face("y", "high")
+    z_low: BoundarySpec | None = Field(None, description="the low z face (3D only); default free-slip wall",
                                    json_schema_extra={"unit": ""})
-    z_high: Boundary | None = Field(None, description="the high z face (3D only); default free-slip wall",
+    z_high: BoundarySpec | None = Field(None, description="the high z face (3D only); default free-slip wall",
                                     json_schema_extra={"unit": ""})
 
 
-class Numerics(_Model):
+class NumericsSpec(SpecModel):
     """Numerical choices, apart from the physics."""
 
-    advection: Literal["cip"] = _field("cip", unit="", doc="advection scheme (M3)")
-    poisson: Literal["mgpcg", "pyamg"] = _field("mgpcg", unit="", doc="pressure Poisson solver (M5)")
-    poisson_rtol: float = _field(1e-8, unit="1", doc="relative residual tolerance of the Poisson solve", gt=0, lt=1)
-    poisson_maxiter: int = _field(200, unit="1", doc="iteration limit of the Poisson solve", ge=1, le=100_000)
-    divergence_tolerance: float = _field(1e-8, unit="1", doc="max |div u| after the projection, as a fraction "
+    advection: Literal["cip"] = spec_field("cip", unit="", doc="advection scheme (M3)")
+    poisson: Literal["mgpcg", "pyamg"] = spec_field("mgpcg", unit="", doc="pressure Poisson solver (M5)")
+    poisson_rtol: float = spec_field(1e-8, unit="1", doc="relative residual tolerance of the Poisson solve", gt=0, lt=1)
+    poisson_maxiter: int = spec_field(200, unit="1", doc="iteration limit of the Poisson solve", ge=1, le=100_000)
+    divergence_tolerance: float = spec_field(1e-8, unit="1", doc="max |div u| after the projection, as a fraction "
                                          "of U/dx, where all phases are incompressible (the solve is tightened "
                                          "until it holds)", gt=0, lt=1)
-    les: bool = _field(True, unit="", doc="Smagorinsky LES sub-grid viscosity")
-    smagorinsky: float = _field(0.15, unit="1", doc="Smagorinsky constant C_s", ge=0, le=0.5)
-    compressible_gas: bool = _field(True, unit="", doc="use the gas sound speed in M5 when one is given")
-    threads: int | None = _field(None, unit="1", doc="number of threads; default: all cores, or 1 below "
+    les: bool = spec_field(True, unit="", doc="Smagorinsky LES sub-grid viscosity")
+    smagorinsky: float = spec_field(0.15, unit="1", doc="Smagorinsky constant C_s", ge=0, le=0.5)
+    compressible_gas: bool = spec_field(True, unit="", doc="use the gas sound speed in M5 when one is given")
+    threads: int | None = spec_field(None, unit="1", doc="number of threads; default: all cores, or 1 below "
                                   "250000 cells, and 1 for the SPH sub-steps of bodies of fewer than 2000 "
                                   "particles in all (faster there: thread wake-ups cost more than they save)",
                                   ge=1, le=4096)
-    seed: int = _field(0, unit="1", doc="seed of the random generator (particle seeding)", ge=0)
-    phi_scheme: Literal["cip", "thinc"] = _field("cip", unit="", doc="advection of the liquid fraction: "
+    seed: int = spec_field(0, unit="1", doc="seed of the random generator (particle seeding)", ge=0)
+    phi_scheme: Literal["cip", "thinc"] = spec_field("cip", unit="", doc="advection of the liquid fraction: "
                                                  "\"cip\" (M3, clipped to [0, 1]) or \"thinc\" (THINC/WLIC, "
                                                  "conservative flux form, fluid/thinc.py)")
-    free_surface_particles: bool = _field(False, unit="", doc="one-sided free-surface particles repair the "
+    free_surface_particles: bool = spec_field(False, unit="", doc="one-sided free-surface particles repair the "
                                           "liquid fraction (METHOD.md section 3, M2, M6)")
-    particles_per_cell: int | None = _field(None, unit="1", doc="target particles per band cell; default 4 in "
+    particles_per_cell: int | None = spec_field(None, unit="1", doc="target particles per band cell; default 4 in "
                                             "2D, 8 in 3D", ge=1, le=64)
-    particle_band: int = _field(3, unit="cells", doc="width of the particle band on the liquid side of "
+    particle_band: int = spec_field(3, unit="cells", doc="width of the particle band on the liquid side of "
                                 "phi = 0.5", ge=1, le=10)
-    particle_refill_depth: float = _field(0.5, unit="dx", doc="a redistribution adds particles only this close to "
+    particle_refill_depth: float = spec_field(0.5, unit="dx", doc="a redistribution adds particles only this close to "
                                           "the surface (seeding fills the whole band): 0.5 (r_max) by default, "
                                           "particle_band for METHOD.md's refill of the whole band "
                                           "(interface/particles.py has the measurements)", gt=0.1, le=10)
-    redistribute_every: int = _field(10, unit="steps", doc="steps between particle redistributions", ge=1,
+    redistribute_every: int = spec_field(10, unit="steps", doc="steps between particle redistributions", ge=1,
                                      le=100_000)
-    particle_conservation: Literal["none", "enclosed", "added"] = _field(
+    particle_conservation: Literal["none", "enclosed", "added"] = spec_field(
         "none", unit="", doc="\"enclosed\": after M2 the liquid volume inside phi = 0.5 is brought back to its "
         "value at the start, taken from the cells no particle supports (a volume-neutral variant of M2, "
         "interface/correction.py; closed domains only: no inflow or outflow); \"added\": what M2 added in a step "
@@ -308,22 +286,30 @@ class Numerics(_Model):
         "to phi (1 - phi)), so sum(phi) is unchanged by the particles (with "
         "phi_volume_correction, a closed tank holds its liquid volume); \"none\": M2 as METHOD.md writes it, "
         "which only adds liquid")
-    phi_volume_correction: bool = _field(False, unit="", doc="after each CIP step of the liquid fraction, put "
+    phi_volume_correction: bool = spec_field(False, unit="", doc="after each CIP step of the liquid fraction, put "
                                          "the step's change of the liquid volume back on the interface cells, "
                                          "in proportion to phi (1 - phi) (fluid/volume_correction.py: the clip "
                                          "to [0, 1] is not conservative); closed domains only: no inflow or "
                                          "outflow; phi_scheme \"thinc\" conserves by itself and ignores it")
-    body_slip: bool = _field(False, unit="", doc="bodies impose only their normal velocity outside their "
+    body_slip: bool = spec_field(False, unit="", doc="bodies impose only their normal velocity outside their "
                              "phi_3 = 1/2 surface, so the fluid slips past them (for flows whose boundary layer "
                              "is far thinner than a cell: the no-slip blend over the smeared footprint gives a "
                              "body at constant speed a drag of about 0.6 rho R V^2 at R/dx = 10); false: M4's "
                              "no-slip blend as METHOD.md writes it")
-    body_gas_compressible: bool = _field(True, unit="", doc="false: the gas in the cells a body's smoothed "
+    body_gas_compressible: bool = spec_field(True, unit="", doc="false: the gas in the cells a body's smoothed "
                                          "footprint covers, and one cell around them, is incompressible in M5 "
                                          "(it is the film M1 leaves between the footprint and the liquid's "
                                          "profile, not air: compressible, it damped a PVC ring's ringing to a "
                                          "quarter in four periods; docs/cases/cylinder-entry.md)")
-    fsi_pressure: Literal["grid", "fluid"] = _field(
+    elastic_predictor: bool = spec_field(True, unit="", doc="elastic bodies enter M4 with their velocity plus "
+                                         "the change their own stresses gave it over the last step, so the "
+                                         "pressure solve sees where the wall is going (docs/architecture.md, "
+                                         "'Coupling, elastic predictor'); false: M4 with the bodies' velocity "
+                                         "as METHOD.md writes it")
+    body_velocity_after_step: bool = spec_field(True, unit="", doc="repeat M4 after the bodies moved, so the step "
+                                                "ends with the grid moving with the bodies; false: the step "
+                                                "ends on the projected velocity")
+    fsi_pressure: Literal["grid", "fluid"] = spec_field(
         "grid", unit="", doc="the pressure an elastic body's load M12 takes: \"grid\", the grid pressure "
         "interpolated as METHOD.md step 6 writes it, which inside the body's footprint holds the projection's "
         "constraint on the grid's copy of the body (cylinder-entry's PVC ring rang 5.6 % low in air with it); "
@@ -333,7 +319,7 @@ class Numerics(_Model):
         "grid pressure (their motion takes only the resultant)")
 
     @model_validator(mode="after")
-    def _check_refill(self) -> Numerics:
+    def _check_refill(self) -> NumericsSpec:
         """The refill layer lies inside the band."""
         if self.particle_refill_depth > self.particle_band:
             raise CaseProblems([("particle_refill_depth", self.particle_refill_depth,
@@ -341,20 +327,20 @@ class Numerics(_Model):
         return self
 
 
-class Probe(_Model):
+class ProbeSpec(SpecModel):
     """A time series written to series.csv: a value at a point, along a line, or over the domain."""
 
-    name: str = _field(unit="", doc="column name, unique, letters digits _ . -", pattern=r"^[A-Za-z0-9_.-]+$",
+    name: str = spec_field(unit="", doc="column name, unique, letters digits _ . -", pattern=r"^[A-Za-z0-9_.-]+$",
                        max_length=64)
     quantity: Literal["pressure", "velocity_x", "velocity_y", "velocity_z", "speed", "phi_liquid", "density",
                       "liquid_front", "liquid_height", "liquid_volume", "kinetic_energy", "max_speed",
-                      "max_divergence"] = _field(unit="", doc="what to measure")
-    point: list[float] | None = _field(
+                      "max_divergence"] = spec_field(unit="", doc="what to measure")
+    point: list[float] | None = spec_field(
         None, unit="m", doc="where: the point of a point quantity; liquid_front scans +x from it, "
                             "liquid_height scans up the last axis (+y in 2D) from it; none for global quantities")
 
     @model_validator(mode="after")
-    def _check(self) -> Probe:
+    def _check(self) -> ProbeSpec:
         """Point and line quantities need a point; global ones take none."""
         if self.quantity in GLOBAL_QUANTITIES and self.point is not None:
             raise CaseProblems([("point", self.point, f"'{self.quantity}' is a global quantity: it takes no point")])
@@ -365,33 +351,32 @@ class Probe(_Model):
 
 def _absolute_data_path(value: str) -> str:
     """A data set's name as given, or, for a relative path to an existing file, that file's absolute path."""
-    from .reference_data import builtin_data
     path = Path(value).expanduser()
     if value not in builtin_data() and not path.is_absolute() and path.is_file():
         return str(path.resolve())
     return value
 
 
-class Reference(_Model):
+class ReferenceSpec(SpecModel):
     """Measured or published data that a probe's series is drawn against (figures/<probe>_reference.png)."""
 
-    probe: str = _field(unit="", doc="name of the probe (in [[probes]]) whose series is compared", max_length=64)
-    data: str = _field(unit="", doc="the data set: a CSV shipped with hydroelastic by its file name (e.g. "
+    probe: str = spec_field(unit="", doc="name of the probe (in [[probes]]) whose series is compared", max_length=64)
+    data: str = spec_field(unit="", doc="the data set: a CSV shipped with hydroelastic by its file name (e.g. "
                        "martin_moyce_a2.25in.csv; the list is in src/hydroelastic/data/) or a file path; '#' "
                        "comment lines, a header line, then rows whose first two columns are compared",
                        min_length=1)
-    label: str = _field("", unit="", doc="legend text for the data, e.g. its source", max_length=200)
-    time_scale: float = _field(1.0, unit="1/s", doc="the data's first column is the time times this, e.g. "
+    label: str = spec_field("", unit="", doc="legend text for the data, e.g. its source", max_length=200)
+    time_scale: float = spec_field(1.0, unit="1/s", doc="the data's first column is the time times this, e.g. "
                                "sqrt(2 g / a) for T = t sqrt(2 g / a)", gt=0)
-    value_scale: float = _field(1.0, unit="1/(probe unit)", doc="the data's second column is the probe's value "
+    value_scale: float = spec_field(1.0, unit="1/(probe unit)", doc="the data's second column is the probe's value "
                                 "times this, e.g. 1 / a for Z = x / a", gt=0)
-    x_range: list[float] | None = _field(None, unit="(data's first column)", doc="[low, high]: only the data "
+    x_range: list[float] | None = spec_field(None, unit="(data's first column)", doc="[low, high]: only the data "
                                          "rows whose first column lies in this range are drawn and compared "
                                          "(e.g. the times before the front reaches the tank's end)",
                                          min_length=2, max_length=2)
-    x_label: str = _field("", unit="", doc="axis label of the data's first column (default: its header)",
+    x_label: str = spec_field("", unit="", doc="axis label of the data's first column (default: its header)",
                           max_length=100)
-    y_label: str = _field("", unit="", doc="axis label of the data's second column (default: its header)",
+    y_label: str = spec_field("", unit="", doc="axis label of the data's second column (default: its header)",
                           max_length=100)
 
     @field_validator("data")
@@ -400,50 +385,61 @@ class Reference(_Model):
         """A relative path to an existing file becomes absolute, so the run's case.toml finds it from anywhere."""
         return _absolute_data_path(value)
 
+    def rows(self) -> tuple[np.ndarray, list[str]]:
+        """The data rows inside x_range (all without it) and the two column names (:func:`load_reference`)."""
+        data, names = load_reference(self.data)
+        if self.x_range is not None:
+            data = data[(data[:, 0] >= self.x_range[0]) & (data[:, 0] <= self.x_range[1])]
+        return data, names
 
-class Profile(_Model):
+
+class ProfileSpec(SpecModel):
     """Measured or published data that a field along a line is drawn against, at the run's last field output."""
 
-    name: str = _field(unit="", doc="figure name (figures/<name>_profile.png), unique, letters digits _ . -",
+    name: str = spec_field(unit="", doc="figure name (figures/<name>_profile.png), unique, letters digits _ . -",
                        pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)
-    quantity: Literal["velocity_x", "velocity_y", "velocity_z", "pressure", "phi_liquid", "density"] = _field(
+    quantity: Literal["velocity_x", "velocity_y", "velocity_z", "pressure", "phi_liquid", "density"] = spec_field(
         unit="", doc="the field sampled at the cell centres along the line")
-    point: list[float] = _field(unit="m", doc="a point on the line")
-    axis: Literal["x", "y", "z"] = _field(unit="", doc="the line's direction through the point")
-    data: str = _field(unit="", doc="the data set, as in [[references]]: a shipped CSV by its file name (e.g. "
+    point: list[float] = spec_field(unit="m", doc="a point on the line")
+    axis: Literal["x", "y", "z"] = spec_field(unit="", doc="the line's direction through the point")
+    data: str = spec_field(unit="", doc="the data set, as in [[references]]: a shipped CSV by its file name (e.g. "
                        "ghia1982_u_vertical_centreline.csv) or a file path", min_length=1)
-    columns: list[str] | None = _field(None, unit="", doc="[coordinate, value]: the data's two columns by their "
+    columns: list[str] | None = spec_field(None, unit="", doc="[coordinate, value]: the data's two columns by their "
                                        "header names (default: the first two)", min_length=2, max_length=2)
-    label: str = _field("", unit="", doc="legend text for the data, e.g. its source", max_length=200)
-    coordinate_scale: float = _field(1.0, unit="1/m", doc="the data's coordinate is the position along the axis "
+    label: str = spec_field("", unit="", doc="legend text for the data, e.g. its source", max_length=200)
+    coordinate_scale: float = spec_field(1.0, unit="1/m", doc="the data's coordinate is the position along the axis "
                                      "times this (e.g. 1 / L)", gt=0)
-    value_scale: float = _field(1.0, unit="1/(quantity unit)", doc="the data's value is the field times this "
+    value_scale: float = spec_field(1.0, unit="1/(quantity unit)", doc="the data's value is the field times this "
                                 "(e.g. 1 / U_lid)", gt=0)
-    x_label: str = _field("", unit="", doc="axis label of the coordinate (default: its header)", max_length=100)
-    y_label: str = _field("", unit="", doc="axis label of the value (default: its header)", max_length=100)
+    x_label: str = spec_field("", unit="", doc="axis label of the coordinate (default: its header)", max_length=100)
+    y_label: str = spec_field("", unit="", doc="axis label of the value (default: its header)", max_length=100)
 
     @field_validator("data")
     @classmethod
     def _absolute(cls, value: str) -> str:
-        """A relative path to an existing file becomes absolute (as Reference.data)."""
+        """A relative path to an existing file becomes absolute (as ReferenceSpec.data)."""
         return _absolute_data_path(value)
 
+    def rows(self) -> tuple[np.ndarray, list[str]]:
+        """The data rows (coordinate, value) and their column names (:func:`load_reference`)."""
+        return load_reference(self.data, tuple(self.columns) if self.columns else (0, 1))
 
-class Output(_Model):
+
+class OutputSpec(SpecModel):
     """What is written, and how often."""
 
-    interval: float = _field(0.01, unit="s", doc="time between series.csv rows (probes)", gt=0)
-    fields_interval: float | None = _field(
+    interval: float = spec_field(0.01, unit="s", doc="time between series.csv rows (probes)", gt=0)
+    fields_interval: float | None = spec_field(
         None, unit="s", doc="time between VTK field files; default 10 x interval; 0 disables", ge=0)
-    figures: bool = _field(True, unit="", doc="draw figures at the end of the run")
-    float32_fields: bool = _field(False, unit="", doc="write fields in single precision")
-    checkpoint_steps: int | None = _field(None, unit="1", doc="steps between checkpoints (HDF5, for --resume); "
+    figures: bool = spec_field(True, unit="", doc="draw figures at the end of the run")
+    float32_fields: bool = spec_field(False, unit="", doc="write fields in single precision")
+    checkpoint_steps: int | None = spec_field(None, unit="1", doc="steps between checkpoints (HDF5, for --resume); "
                                           "default: by wall time only", ge=1)
-    checkpoint_wall: float | None = _field(600.0, unit="s", doc="wall-clock seconds between checkpoints", gt=0)
-    checkpoint_keep: int = _field(2, unit="1", doc="how many of the newest checkpoints to keep", ge=1, le=1000)
+    checkpoint_wall: float | None = spec_field(600.0, unit="s", doc="wall-clock seconds between checkpoints", gt=0)
+    checkpoint_keep: int = spec_field(2, unit="1", doc="how many of the newest checkpoints to keep", ge=1, le=1000)
 
     @model_validator(mode="after")
-    def _fill(self) -> Output:
+    def _fill(self) -> OutputSpec:
         """Default fields_interval = 10 x interval."""
         if self.fields_interval is None:
             self.fields_interval = 10.0 * self.interval
@@ -472,7 +468,7 @@ def _count_text(n: float) -> str:
         return "more than 1e+308"
     if math.isnan(n) or n >= 1e15:
         return f"{n:.3g}"
-    return str(int(round(n))) if abs(n - round(n)) <= CELL_TOLERANCE * max(n, 1.0) else _fmt(n)
+    return str(int(round(n))) if abs(n - round(n)) <= CELL_TOLERANCE * max(n, 1.0) else short_float(n)
 
 
 def suggest_dx(lengths: list[float], dx: float, tries: int = 20000) -> float | None:
@@ -490,47 +486,43 @@ def suggest_dx(lengths: list[float], dx: float, tries: int = 20000) -> float | N
     return None
 
 
-# the body schema builds on the helpers above (import here, not at the top: config_bodies imports them)
-from .config_bodies import Body, body_problems  # noqa: E402
-
-
-class Case(_Model):
+class Case(SpecModel):
     """A complete case: domain, grid, time, fluids and initial regions, boundaries, numerics, probes, output."""
 
-    name: str = _field(unit="", doc="case name (run directory runs/<name>)", pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$",
+    name: str = spec_field(unit="", doc="case name (run directory runs/<name>)", pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$",
                        max_length=100)
-    description: str = _field("", unit="", doc="what the case is; the first line is its summary")
-    expected_runtime: str = _field("", unit="", doc="rough wall time, e.g. '40 s on 2 cores'")
-    preset: str | None = _field(None, unit="", doc="name of the [presets.<name>] table applied over the file's "
+    description: str = spec_field("", unit="", doc="what the case is; the first line is its summary")
+    expected_runtime: str = spec_field("", unit="", doc="rough wall time, e.g. '40 s on 2 cores'")
+    preset: str | None = spec_field(None, unit="", doc="name of the [presets.<name>] table applied over the file's "
                                 "keys (e.g. --set preset=paper); a resolved case keeps it as a record",
                                 max_length=64)
-    presets: dict[str, dict[str, Any]] = _field(
+    presets: dict[str, dict[str, Any]] = spec_field(
         default_factory=dict, unit="", doc="named sets of overrides: [presets.<name>] tables of "
                                            "\"dotted.key\" = value")
-    domain: Domain = Field(description="the box domain and gravity", json_schema_extra={"unit": ""})
-    grid: Grid = Field(description="the grid", json_schema_extra={"unit": ""})
-    time: Time = Field(description="end time and time-step control", json_schema_extra={"unit": ""})
-    fluids: list[Fluid] = Field(default_factory=list, max_length=2,
+    domain: DomainSpec = Field(description="the box domain and gravity", json_schema_extra={"unit": ""})
+    grid: GridSpec = Field(description="the grid", json_schema_extra={"unit": ""})
+    time: TimeSpec = Field(description="end time and time-step control", json_schema_extra={"unit": ""})
+    fluids: list[FluidSpec] = Field(default_factory=list, max_length=2,
                                 description="the fluids, at most one per phase; none: a solid-only case (bodies in "
                                             "vacuum, the grid unused)",
                                 json_schema_extra={"unit": ""})
-    regions: list[Region] = Field(default_factory=list, description="initial phase regions, later overwrite earlier",
+    regions: list[RegionSpec] = Field(default_factory=list, description="initial phase regions, later overwrite earlier",
                                   json_schema_extra={"unit": ""})
-    bodies: list[Body] = Field(default_factory=list, description="solid bodies: SPH particles coupled to the "
+    bodies: list[BodySpec] = Field(default_factory=list, description="solid bodies: SPH particles coupled to the "
                                "fluid (METHOD.md sections 4, 5)", json_schema_extra={"unit": ""})
-    boundaries: Boundaries = Field(default_factory=Boundaries, description="boundary conditions per face",
+    boundaries: BoundariesSpec = Field(default_factory=BoundariesSpec, description="boundary conditions per face",
                                    json_schema_extra={"unit": ""})
-    numerics: Numerics = Field(default_factory=Numerics, description="numerical settings",
+    numerics: NumericsSpec = Field(default_factory=NumericsSpec, description="numerical settings",
                                json_schema_extra={"unit": ""})
-    probes: list[Probe] = Field(default_factory=list, description="time series to record",
+    probes: list[ProbeSpec] = Field(default_factory=list, description="time series to record",
                                 json_schema_extra={"unit": ""})
-    references: list[Reference] = Field(default_factory=list, description="data to draw probe series "
+    references: list[ReferenceSpec] = Field(default_factory=list, description="data to draw probe series "
                                         "against (a figure, and the deviation in summary.json)",
                                         json_schema_extra={"unit": ""})
-    profiles: list[Profile] = Field(default_factory=list, description="data to draw a field along a line against "
+    profiles: list[ProfileSpec] = Field(default_factory=list, description="data to draw a field along a line against "
                                     "at the run's end (a figure, and the deviation in summary.json)",
                                     json_schema_extra={"unit": ""})
-    output: Output = Field(default_factory=Output, description="output settings", json_schema_extra={"unit": ""})
+    output: OutputSpec = Field(default_factory=OutputSpec, description="output settings", json_schema_extra={"unit": ""})
 
     @model_validator(mode="after")
     def _check(self) -> Case:
@@ -559,7 +551,7 @@ class Case(_Model):
         return (n[0], n[1], n[2] if len(n) == 3 else 1)
 
     @property
-    def phases(self) -> dict[str, Fluid]:
+    def phases(self) -> dict[str, FluidSpec]:
         """The fluids by phase name."""
         return {f.phase: f for f in self.fluids}
 
@@ -567,7 +559,7 @@ class Case(_Model):
         """At least 2 cells along each axis (MIN_CELLS), at most grid.max_cells in all, whole cell counts."""
         lengths, dx, limit = self.domain.lengths, self.grid.dx, self.grid.max_cells
         counts = _cell_counts(lengths, dx)
-        text = ", ".join(_fmt(v) for v in lengths)
+        text = ", ".join(short_float(v) for v in lengths)
 
         def tip() -> str:
             hint = suggest_dx(lengths, dx)
@@ -579,7 +571,7 @@ class Case(_Model):
         if min(counts) < MIN_CELLS * (1 - CELL_TOLERANCE):
             what = "larger than the domain" if min(counts) < 1 else "too large"
             return [("grid.dx", dx, f"{what} (lengths {text} m): a grid needs at least {MIN_CELLS} cells along "
-                                    f"each axis, dx <= {_fmt(min(lengths) / MIN_CELLS)} m; {tip()}")]
+                                    f"each axis, dx <= {short_float(min(lengths) / MIN_CELLS)} m; {tip()}")]
         total = math.prod(counts)
         if total > limit * (1 + CELL_TOLERANCE):
             shape = " x ".join(_count_text(c) for c in counts)
@@ -589,7 +581,7 @@ class Case(_Model):
                                     f"(too many cells: {shape}); use a larger dx{room}")]
         if all(_whole(c) for c in counts):
             return []
-        ratio = ", ".join(_fmt(c) for c in counts)
+        ratio = ", ".join(short_float(c) for c in counts)
         return [("grid.dx", dx, f"domain lengths {text} m are not whole multiples of dx ({ratio} cells); {tip()}")]
 
     def _stability_problems(self) -> list[tuple[str, Any, str]]:
@@ -680,10 +672,10 @@ class Case(_Model):
                     problems.append((at, NO_VALUE, outside))
         return problems
 
-    def _region_outside(self, r: Region) -> str:
+    def _region_outside(self, r: RegionSpec) -> str:
         """Why a (well-formed) region fills no part of the domain, or '' when it overlaps it."""
         lo, hi, d = self.domain.lower, self.domain.upper, self.domain.dimension
-        box = ", ".join(f"{AXES[k]} in [{_fmt(a)}, {_fmt(b)}]" for k, (a, b) in enumerate(zip(lo, hi)))
+        box = ", ".join(f"{AXES[k]} in [{short_float(a)}, {short_float(b)}]" for k, (a, b) in enumerate(zip(lo, hi)))
         if r.shape == "half-space":
             corners = [[(hi if (m >> k) & 1 else lo)[k] for k in range(d)] for m in range(2 ** d)]
             if min(sum((c[k] - r.point[k]) * r.normal[k] for k in range(d)) for c in corners) < 0:
@@ -697,11 +689,11 @@ class Case(_Model):
             if math.dist(nearest, r.center) < r.radius:
                 return ""
             low = high = []
-            where = f"center = {[*r.center]}, radius = {_fmt(r.radius)}"
+            where = f"center = {[*r.center]}, radius = {short_float(r.radius)}"
         else:
             low = [min(p[k] for p in r.points) for k in range(2)]
             high = [max(p[k] for p in r.points) for k in range(2)]
-            where = "points spanning " + ", ".join(f"{AXES[k]} in [{_fmt(a)}, {_fmt(b)}]"
+            where = "points spanning " + ", ".join(f"{AXES[k]} in [{short_float(a)}, {short_float(b)}]"
                                                    for k, (a, b) in enumerate(zip(low, high)))
         if low and all(min(b, bh) > max(a, al) for a, b, al, bh in zip(lo, hi, low, high)):
             return ""
@@ -729,7 +721,7 @@ class Case(_Model):
                 vec = getattr(face, "velocity", None)
                 if vec is not None and len(vec) != d:
                     problems.append((f"{at}.velocity", vec, f"needs {d} components (domain.dimension = {d})"))
-                elif isinstance(face, WallBoundary) and vec is not None and vec[axis_index] != 0:
+                elif isinstance(face, WallBoundarySpec) and vec is not None and vec[axis_index] != 0:
                     problems.append((f"{at}.velocity", vec, f"a wall moves only along itself: the {axis} "
                                                             "component must be 0"))
                 table = getattr(face, "table", None)
@@ -740,7 +732,6 @@ class Case(_Model):
 
     def _reference_problems(self) -> list[tuple[str, Any, str]]:
         """Each reference names a probe of the case and a data set that exists and reads as numbers."""
-        from .reference_data import load_reference
         problems: list[tuple[str, Any, str]] = []
         names = [p.name for p in self.probes]
         for i, r in enumerate(self.references):
@@ -758,7 +749,6 @@ class Case(_Model):
 
     def _profile_problems(self) -> list[tuple[str, Any, str]]:
         """Unique names; the line exists in this dimension and crosses the domain; the data reads; fields are written."""
-        from .reference_data import load_reference
         d, problems, names = self.domain.dimension, [], set()
         for i, p in enumerate(self.profiles):
             at = f"profiles.{i}"
@@ -804,6 +794,6 @@ class Case(_Model):
             return [(key, point, f"needs {d} components (domain.dimension = {d})")]
         slack = [1e-9 * (b - a) for a, b in zip(lo, hi)]
         if any(not (a - s <= x <= b + s) for x, a, b, s in zip(point, lo, hi, slack)):
-            box = ", ".join(f"{AXES[k]} in [{_fmt(a)}, {_fmt(b)}]" for k, (a, b) in enumerate(zip(lo, hi)))
+            box = ", ".join(f"{AXES[k]} in [{short_float(a)}, {short_float(b)}]" for k, (a, b) in enumerate(zip(lo, hi)))
             return [(key, point, f"outside the domain ({box} m)")]
         return []

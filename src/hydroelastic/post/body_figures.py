@@ -15,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .series import read_series
-from .vtk import read_vti, read_vtp
+from ..io.series import read_series
+from ..io.vtk import read_vti, read_vtp
+from .plotting import pyplot
 
 #: strain above this fraction of its largest magnitude marks the impact (start of the spectrum window)
 IMPACT_FRACTION = 0.05
@@ -113,7 +114,6 @@ def body_summary(run_dir) -> dict:
 
 def plot_body_motion(run_dir: Path, out: Path) -> list[Path]:
     """Vertical position and velocity of each body's centre of gravity against time."""
-    from .figures import pyplot
     data = read_series(run_dir / "series.csv")
     made = []
     for body in body_names(data):
@@ -151,7 +151,6 @@ def plot_body_motion(run_dir: Path, out: Path) -> list[Path]:
 
 def plot_strains(run_dir: Path, out: Path) -> list[Path]:
     """Strain histories of every gauge, and their spectrum after impact with the dominant frequency."""
-    from .figures import pyplot
     data = read_series(run_dir / "series.csv")
     gauges = gauge_columns(data)
     if not gauges or len(data["time"]) < 2:
@@ -197,7 +196,6 @@ def _entries(pvd: Path) -> dict[int, list[tuple[float, Path]]]:
 
 def plot_body_snapshots(run_dir: Path, out: Path, count: int = 4) -> list[Path]:
     """The splash around each body (liquid fraction) with its particles coloured by hoop strain."""
-    from .figures import pyplot
     pvd = run_dir / "fields" / "fluid.pvd"
     if not pvd.exists():
         return []

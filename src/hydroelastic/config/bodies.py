@@ -13,7 +13,7 @@ from typing import Any, Literal
 
 from pydantic import model_validator
 
-from .config import AXES, NO_VALUE, CaseProblems, _field, _fmt, _Model
+from .common import AXES, NO_VALUE, CaseProblems, SpecModel, short_float, spec_field
 
 BODY_SHAPE_KEYS = {"box": ("lower", "upper"), "circle": ("center", "radius"), "sphere": ("center", "radius"),
                    "annulus": ("center", "inner_radius", "outer_radius"), "polygon": ("points",), "stl": ("path",)}
@@ -24,17 +24,17 @@ DOF_NAMES = {2: ("x", "y", "angle"), 3: ("x", "y", "z", "roll", "pitch", "yaw")}
 MAX_BODY_PARTICLES = 5_000_000
 
 
-class MaterialSpec(_Model):
+class MaterialSpec(SpecModel):
     """An isotropic elastic(-plastic) material (METHOD.md M9-M11)."""
 
-    density: float = _field(unit="kg/m^3", doc="density", gt=0)
-    youngs_modulus: float = _field(unit="Pa", doc="Young's modulus E", gt=0)
-    poisson_ratio: float = _field(unit="1", doc="Poisson's ratio nu", gt=-1, lt=0.5)
-    yield_stress: float | None = _field(None, unit="Pa", doc="von Mises yield stress; none: elastic", gt=0)
-    hardening_modulus: float = _field(0.0, unit="Pa", doc="linear isotropic hardening modulus H", ge=0)
-    failure: Literal["max-principal-strain", "plastic-strain"] | None = _field(
+    density: float = spec_field(unit="kg/m^3", doc="density", gt=0)
+    youngs_modulus: float = spec_field(unit="Pa", doc="Young's modulus E", gt=0)
+    poisson_ratio: float = spec_field(unit="1", doc="Poisson's ratio nu", gt=-1, lt=0.5)
+    yield_stress: float | None = spec_field(None, unit="Pa", doc="von Mises yield stress; none: elastic", gt=0)
+    hardening_modulus: float = spec_field(0.0, unit="Pa", doc="linear isotropic hardening modulus H", ge=0)
+    failure: Literal["max-principal-strain", "plastic-strain"] | None = spec_field(
         None, unit="", doc="failure criterion: particles past it lose their stress")
-    failure_threshold: float | None = _field(None, unit="1", doc="strain at which the failure criterion trips",
+    failure_threshold: float | None = spec_field(None, unit="1", doc="strain at which the failure criterion trips",
                                              gt=0)
 
     @model_validator(mode="after")
@@ -46,119 +46,119 @@ class MaterialSpec(_Model):
         return self
 
 
-class Gauge(_Model):
+class GaugeSpec(SpecModel):
     """A strain gauge: the body-frame small strain along a direction at the particle nearest a point."""
 
-    name: str = _field(unit="", doc="column prefix: series.csv gets <name>.strain", pattern=r"^[A-Za-z0-9_-]+$",
+    name: str = spec_field(unit="", doc="column prefix: series.csv gets <name>.strain", pattern=r"^[A-Za-z0-9_-]+$",
                        max_length=64)
-    point: list[float] = _field(unit="m", doc="where, in the initial configuration")
-    direction: list[float] = _field(unit="1", doc="the measured direction (normalised)")
+    point: list[float] = spec_field(unit="m", doc="where, in the initial configuration")
+    direction: list[float] = spec_field(unit="1", doc="the measured direction (normalised)")
 
 
-class RingGauges(_Model):
+class RingGaugesSpec(SpecModel):
     """Hoop-strain gauges equally spaced on a circle about the body's centre (2D rings)."""
 
-    prefix: str = _field("gauge", unit="", doc="gauge names are <prefix>1 ... <prefix>N",
+    prefix: str = spec_field("gauge", unit="", doc="gauge names are <prefix>1 ... <prefix>N",
                          pattern=r"^[A-Za-z0-9_-]+$", max_length=60)
-    count: int = _field(unit="1", doc="number of gauges", ge=1, le=360)
-    radius: float = _field(unit="m", doc="radius of the gauge circle (e.g. the inner face)", gt=0)
-    start_angle: float = _field(-90.0, unit="deg", doc="angle of the first gauge from +x (-90: the lowest point)")
+    count: int = spec_field(unit="1", doc="number of gauges", ge=1, le=360)
+    radius: float = spec_field(unit="m", doc="radius of the gauge circle (e.g. the inner face)", gt=0)
+    start_angle: float = spec_field(-90.0, unit="deg", doc="angle of the first gauge from +x (-90: the lowest point)")
 
 
-class SurfaceProbes(_Model):
+class SurfaceProbesSpec(SpecModel):
     """Pressure probes that ride on a body's surface (slamming pressure): columns <prefix>1 ... <prefix>N (Pa)."""
 
-    prefix: str = _field("p", unit="", doc="probe names are <body>.<prefix>1 ... <body>.<prefix>N",
+    prefix: str = spec_field("p", unit="", doc="probe names are <body>.<prefix>1 ... <body>.<prefix>N",
                          pattern=r"^[A-Za-z0-9_-]+$", max_length=60)
-    points: list[list[float]] | None = _field(None, unit="m", doc="probe points in the initial configuration")
-    count: int | None = _field(None, unit="1", doc="or: this many points equally spaced on a circle about the "
+    points: list[list[float]] | None = spec_field(None, unit="m", doc="probe points in the initial configuration")
+    count: int | None = spec_field(None, unit="1", doc="or: this many points equally spaced on a circle about the "
                                                    "body's centre (2D)", ge=1, le=360)
-    radius: float | None = _field(None, unit="m", doc="radius of that circle (e.g. the outer face)", gt=0)
-    start_angle: float = _field(-90.0, unit="deg", doc="angle of the first point from +x (-90: the lowest)")
-    offset: float | None = _field(None, unit="m", doc="circle probes read the pressure this far outside the "
+    radius: float | None = spec_field(None, unit="m", doc="radius of that circle (e.g. the outer face)", gt=0)
+    start_angle: float = spec_field(-90.0, unit="deg", doc="angle of the first point from +x (-90: the lowest)")
+    offset: float | None = spec_field(None, unit="m", doc="circle probes read the pressure this far outside the "
                                   "radius; default the kernel reach 2h (closer in, the grid pressure is the one "
                                   "that moves the body itself)", ge=0)
 
     @model_validator(mode="after")
-    def _check(self) -> SurfaceProbes:
+    def _check(self) -> SurfaceProbesSpec:
         """Either points, or count with radius."""
         if (self.points is None) == (self.count is None) or (self.count is None) != (self.radius is None):
             raise CaseProblems([("", NO_VALUE, "give either points, or count and radius")])
         return self
 
 
-class DofMotion(_Model):
+class DofMotionSpec(SpecModel):
     """A DOF prescribed at a constant rate from where it starts (a towed ship's surge, a forced entry)."""
 
-    velocity: float = _field(unit="m/s or rad/s", doc="the DOF's constant rate")
+    velocity: float = spec_field(unit="m/s or rad/s", doc="the DOF's constant rate")
 
 
-class Clamp(_Model):
+class ClampSpec(SpecModel):
     """Particles whose initial position lies in a box are held: fixed, or moved at a constant velocity."""
 
-    lower: list[float] = _field(unit="m", doc="lower corner of the box")
-    upper: list[float] = _field(unit="m", doc="upper corner of the box")
-    velocity: list[float] | None = _field(None, unit="m/s", doc="their prescribed velocity; none: held fixed")
-    axes: list[Literal["x", "y", "z"]] | None = _field(None, unit="", doc="only these velocity components are "
+    lower: list[float] = spec_field(unit="m", doc="lower corner of the box")
+    upper: list[float] = spec_field(unit="m", doc="upper corner of the box")
+    velocity: list[float] | None = spec_field(None, unit="m/s", doc="their prescribed velocity; none: held fixed")
+    axes: list[Literal["x", "y", "z"]] | None = spec_field(None, unit="", doc="only these velocity components are "
                                                                           "held (e.g. a frictionless grip); "
                                                                           "default all")
 
 
-class Load(_Model):
+class LoadSpec(SpecModel):
     """A force applied to the particles whose initial position lies in a box, shared by their mass."""
 
-    lower: list[float] = _field(unit="m", doc="lower corner of the box")
-    upper: list[float] = _field(unit="m", doc="upper corner of the box")
-    force: list[float] = _field(unit="N", doc="total force on those particles (2D: N per metre of depth)")
+    lower: list[float] = spec_field(unit="m", doc="lower corner of the box")
+    upper: list[float] = spec_field(unit="m", doc="upper corner of the box")
+    force: list[float] = spec_field(unit="N", doc="total force on those particles (2D: N per metre of depth)")
 
 
-class Body(_Model):
+class BodySpec(SpecModel):
     """A solid body: shape, particles, material, kind of motion, initial velocity, gauges."""
 
-    name: str = _field(unit="", doc="body name; series.csv columns <name>.x, <name>.fy, ...",
+    name: str = spec_field(unit="", doc="body name; series.csv columns <name>.x, <name>.fy, ...",
                        pattern=r"^[A-Za-z][A-Za-z0-9_-]*$", max_length=64)
-    kind: Literal["elastic", "rigid", "prescribed"] = _field(
+    kind: Literal["elastic", "rigid", "prescribed"] = spec_field(
         unit="", doc="elastic: SPH solid; rigid: Newton-Euler, DOFs free or fixed; prescribed: given motion")
-    shape: Literal["box", "circle", "sphere", "annulus", "polygon", "stl"] = _field(unit="", doc="kind of shape")
-    lower: list[float] | None = _field(None, unit="m", doc="box: lower corner")
-    upper: list[float] | None = _field(None, unit="m", doc="box: upper corner")
-    center: list[float] | None = _field(None, unit="m", doc="circle, sphere, annulus: centre")
-    radius: float | None = _field(None, unit="m", doc="circle or sphere: radius", gt=0)
-    inner_radius: float | None = _field(None, unit="m", doc="annulus (2D ring): inner radius", gt=0)
-    outer_radius: float | None = _field(None, unit="m", doc="annulus: outer radius", gt=0)
-    points: list[list[float]] | None = _field(None, unit="m", doc="polygon (2D): vertices [[x, y], ...], >= 3")
-    path: str | None = _field(None, unit="", doc="stl (3D): path of a closed surface mesh, relative to the "
+    shape: Literal["box", "circle", "sphere", "annulus", "polygon", "stl"] = spec_field(unit="", doc="kind of shape")
+    lower: list[float] | None = spec_field(None, unit="m", doc="box: lower corner")
+    upper: list[float] | None = spec_field(None, unit="m", doc="box: upper corner")
+    center: list[float] | None = spec_field(None, unit="m", doc="circle, sphere, annulus: centre")
+    radius: float | None = spec_field(None, unit="m", doc="circle or sphere: radius", gt=0)
+    inner_radius: float | None = spec_field(None, unit="m", doc="annulus (2D ring): inner radius", gt=0)
+    outer_radius: float | None = spec_field(None, unit="m", doc="annulus: outer radius", gt=0)
+    points: list[list[float]] | None = spec_field(None, unit="m", doc="polygon (2D): vertices [[x, y], ...], >= 3")
+    path: str | None = spec_field(None, unit="", doc="stl (3D): path of a closed surface mesh, relative to the "
                                                  "working directory")
-    spacing: float = _field(unit="m", doc="particle spacing; at most 2 grid.dx, typically 0.5-1 dx", gt=0)
-    smoothing_ratio: float = _field(1.3, unit="1", doc="SPH smoothing length h / spacing", ge=1.0, le=2.0)
-    material: Literal["pvc", "gms-rubber", "mild-steel"] | MaterialSpec | None = _field(
+    spacing: float = spec_field(unit="m", doc="particle spacing; at most 2 grid.dx, typically 0.5-1 dx", gt=0)
+    smoothing_ratio: float = spec_field(1.3, unit="1", doc="SPH smoothing length h / spacing", ge=1.0, le=2.0)
+    material: Literal["pvc", "gms-rubber", "mild-steel"] | MaterialSpec | None = spec_field(
         None, unit="", doc="a registered material name or a [bodies.material] table; elastic bodies need one")
-    density: float | None = _field(None, unit="kg/m^3", doc="rigid or prescribed bodies without a material: "
+    density: float | None = spec_field(None, unit="kg/m^3", doc="rigid or prescribed bodies without a material: "
                                                             "their density", gt=0)
-    velocity: list[float] | None = _field(None, unit="m/s", doc="initial velocity of every particle (prescribed: "
+    velocity: list[float] | None = spec_field(None, unit="m/s", doc="initial velocity of every particle (prescribed: "
                                                                 "the constant velocity of the motion)")
-    angular_velocity: float | list[float] | None = _field(
+    angular_velocity: float | list[float] | None = spec_field(
         None, unit="rad/s", doc="initial rigid rotation rate about the centre of gravity (2D: a number; 3D: a "
                                 "vector); prescribed: the constant rate")
-    dofs: dict[str, Literal["free", "fixed"] | DofMotion] = _field(
+    dofs: dict[str, Literal["free", "fixed"] | DofMotionSpec] = spec_field(
         default_factory=dict, unit="", doc="rigid bodies, per DOF (2D: x, y, angle; 3D: x, y, z, roll, pitch, "
                                            "yaw): 'free' (default), 'fixed', or { velocity = rate } prescribed")
-    gauges: list[Gauge] = _field(default_factory=list, unit="", doc="strain gauges (elastic bodies)")
-    ring_gauges: RingGauges | None = _field(None, unit="", doc="hoop-strain gauges on a circle (elastic rings)")
-    surface_probes: SurfaceProbes | None = _field(None, unit="", doc="pressure probes riding on the body's "
+    gauges: list[GaugeSpec] = spec_field(default_factory=list, unit="", doc="strain gauges (elastic bodies)")
+    ring_gauges: RingGaugesSpec | None = spec_field(None, unit="", doc="hoop-strain gauges on a circle (elastic rings)")
+    surface_probes: SurfaceProbesSpec | None = spec_field(None, unit="", doc="pressure probes riding on the body's "
                                                                      "surface")
-    clamps: list[Clamp] = _field(default_factory=list, unit="", doc="elastic bodies: particle regions held fixed "
+    clamps: list[ClampSpec] = spec_field(default_factory=list, unit="", doc="elastic bodies: particle regions held fixed "
                                                                     "or moved at a given velocity")
-    loads: list[Load] = _field(default_factory=list, unit="", doc="elastic bodies: constant forces on particle "
+    loads: list[LoadSpec] = spec_field(default_factory=list, unit="", doc="elastic bodies: constant forces on particle "
                                                                   "regions")
-    artificial_viscosity: float = _field(1.0, unit="1", doc="Monaghan's alpha (beta = alpha)", ge=0, le=10)
-    artificial_stress: float = _field(0.0, unit="1", doc="Monaghan's artificial-stress eps (0: off; 0.3 typical)",
+    artificial_viscosity: float = spec_field(1.0, unit="1", doc="Monaghan's alpha (beta = alpha)", ge=0, le=10)
+    artificial_stress: float = spec_field(0.0, unit="1", doc="Monaghan's artificial-stress eps (0: off; 0.3 typical)",
                                       ge=0, le=1)
-    hourglass: float = _field(10.0, unit="1", doc="hourglass-control coefficient alpha_hg (0: off)", ge=0, le=100)
-    cfl: float = _field(0.5, unit="1", doc="solid sub-step factor on h / (c_p + |v|)", gt=0, le=1)
+    hourglass: float = spec_field(10.0, unit="1", doc="hourglass-control coefficient alpha_hg (0: off)", ge=0, le=100)
+    cfl: float = spec_field(0.5, unit="1", doc="solid sub-step factor on h / (c_p + |v|)", gt=0, le=1)
 
     @model_validator(mode="after")
-    def _check(self) -> Body:
+    def _check(self) -> BodySpec:
         """The keys the shape needs are given, others are not; kind-specific keys match the kind."""
         needed, problems = BODY_SHAPE_KEYS[self.shape], []
         for key in BODY_GEOMETRY_KEYS:
@@ -170,7 +170,7 @@ class Body(_Model):
         if self.shape == "annulus" and self.inner_radius and self.outer_radius \
                 and not self.outer_radius > self.inner_radius:
             problems.append(("outer_radius", self.outer_radius,
-                             f"must exceed inner_radius = {_fmt(self.inner_radius)} m"))
+                             f"must exceed inner_radius = {short_float(self.inner_radius)} m"))
         if self.kind == "elastic" and self.material is None:
             problems.append(("material", NO_VALUE, "missing: an elastic body needs a material"))
         if self.material is None and self.density is None:
@@ -239,7 +239,7 @@ def _stl_bounds(path: str) -> tuple[tuple[list[float], list[float]] | None, str]
     return (vertices.min(axis=0).tolist(), vertices.max(axis=0).tolist()), ""
 
 
-def body_problems(bodies: list[Body], dimension: int, lower: list[float], upper: list[float],
+def body_problems(bodies: list[BodySpec], dimension: int, lower: list[float], upper: list[float],
                   dx: float) -> list[tuple[str, Any, str]]:
     """Cross-checks of the bodies against the domain: dimension, inside the walls, spacing, unique names."""
     problems, names = [], set()
@@ -289,7 +289,7 @@ def body_problems(bodies: list[Body], dimension: int, lower: list[float], upper:
         if b.ring_gauges is not None and d != 2:
             problems.append((f"{at}.ring_gauges", NO_VALUE, "ring gauges exist only in 2D"))
         if b.spacing > 2.0 * dx:
-            problems.append((f"{at}.spacing", b.spacing, f"coarser than 2 grid.dx = {_fmt(2 * dx)} m: the grid "
+            problems.append((f"{at}.spacing", b.spacing, f"coarser than 2 grid.dx = {short_float(2 * dx)} m: the grid "
                                                          "would see through the body; use spacing <= dx"))
         try:
             volume = b.volume()
@@ -315,9 +315,9 @@ def body_problems(bodies: list[Body], dimension: int, lower: list[float], upper:
             low, high = box
             for k in range(d):
                 if low[k] <= lower[k] or high[k] >= upper[k]:
-                    problems.append((at, NO_VALUE, f"body '{b.name}' reaches {AXES[k]} in [{_fmt(low[k])}, "
-                                                   f"{_fmt(high[k])}] m, outside or on the walls of the domain "
-                                                   f"({AXES[k]} in [{_fmt(lower[k])}, {_fmt(upper[k])}] m): move it "
+                    problems.append((at, NO_VALUE, f"body '{b.name}' reaches {AXES[k]} in [{short_float(low[k])}, "
+                                                   f"{short_float(high[k])}] m, outside or on the walls of the domain "
+                                                   f"({AXES[k]} in [{short_float(lower[k])}, {short_float(upper[k])}] m): move it "
                                                    "inside"))
                     break
     return problems

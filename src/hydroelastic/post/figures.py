@@ -5,22 +5,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .series import read_series
-from .vtk import field_files, read_vti
-
-
-def pyplot():
-    """matplotlib.pyplot on the file-only Agg backend (figures are written, never shown)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+from ..io.series import read_series
+from ..io.vtk import field_files, read_vti
+from .plotting import pyplot
 
 
 def series_units(run_dir: Path, columns) -> dict[str, str]:
     """SI unit of each series.csv column ('' if dimensionless or unknown), from the run's case.toml."""
-    from .case_loader import run_case_table
-    from .probes import UNITS
+    from ..config.loader import run_case_table
+    from ..io.probes import UNITS
     case = run_case_table(run_dir)
     if case is None:
         return {c: "" for c in columns}
@@ -162,7 +155,7 @@ def plot_snapshots(run_dir: Path, path: Path, count: int = 4) -> Path | None:
 
 def plot_references(run_dir: Path, out: Path) -> list[Path]:
     """figures/<probe>_reference.png for each of the case's [[references]]: the scaled series over the data."""
-    from .reference_data import case_references
+    from .references import case_references
     csv = run_dir / "series.csv"
     refs = case_references(run_dir)
     if not refs or not csv.exists():
@@ -208,7 +201,7 @@ def _finish(fig, ax, title: str, path: Path) -> Path:
 
 def plot_profiles(run_dir: Path, out: Path) -> list[Path]:
     """figures/<name>_profile.png for each of the case's [[profiles]]: the last fields along the line over the data."""
-    from .reference_data import case_profiles, last_fields, sample_profile
+    from .references import case_profiles, last_fields, sample_profile
     profiles = case_profiles(run_dir)
     last = last_fields(run_dir) if profiles else None
     if last is None:

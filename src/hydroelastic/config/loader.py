@@ -18,7 +18,8 @@ from typing import Any, Iterable
 import tomli_w
 from pydantic import BaseModel, ValidationError
 
-from hydroelastic.io.config import DEFAULT_FACE, NO_VALUE, Case, CaseProblems
+from .common import NO_VALUE, CaseProblems
+from .schema import DEFAULT_FACE, Case
 
 __all__ = ["CaseError", "builtin_cases", "builtin_case_text", "case_summary", "load_case", "loads_case",
            "validate_case", "apply_overrides", "dump_case", "run_case_table"]
