@@ -1,6 +1,7 @@
 """The documentation agrees with the code: the generated case-file reference, the case pages, the quick start."""
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -69,3 +70,87 @@ def test_getting_started_quotes_the_readme_quick_start():
     assert len(quick) == 2
     for command in quick:
         assert command in guide.splitlines(), f"docs/getting-started.md lacks the README command: {command}"
+
+
+# ------------------------------------------------------------------ citations of docs/method.md in src/
+METHOD = DOCS / "method.md"
+SRC = ROOT / "src"
+#: a citation of the method page (the code's older name for it, METHOD.md, still stands in a few schema strings)
+_CITATION = re.compile(r"(?:docs/method\.md|METHOD\.md)(?:'s)?(?P<tail>[^)\]\"]{0,120})")
+#: "section 2", "sections 4 and 5", "steps 2, 4, 6-8", "step 9's K"
+_NUMBERED = re.compile(r"\b(?P<kind>sections?|steps?)\s+(?P<numbers>\d+(?:\s*(?:,|-|–|and)\s*\d+)*)")
+_LABEL = re.compile(r"\bM(\d+)\b")
+
+
+def _method_structure() -> tuple[set[int], set[int], set[int]]:
+    """The section numbers ("## N. Title"), the step numbers of section 2 ("N. **Title**") and the
+    equation labels defined as "(M<number>" in docs/method.md."""
+    text = METHOD.read_text(encoding="utf-8")
+    sections = {int(n) for n in re.findall(r"^## (\d+)\. ", text, flags=re.M)}
+    step_block = re.search(r"^## 2\. .*?(?=^## 3\. )", text, flags=re.M | re.S)
+    steps = {int(n) for n in re.findall(r"^(\d+)\. \*\*", step_block.group(0) if step_block else "", flags=re.M)}
+    labels = {int(n) for n in re.findall(r"\(M(\d+)\b", text)}
+    return sections, steps, labels
+
+
+def _numbers(spec: str) -> list[int]:
+    """'2, 4, 6-8' -> [2, 4, 6, 7, 8]."""
+    out: list[int] = []
+    for part in re.split(r"\s*(?:,|and)\s*", spec):
+        if re.fullmatch(r"\d+\s*[-–]\s*\d+", part):
+            lo, hi = (int(x) for x in re.split(r"\s*[-–]\s*", part))
+            out += range(lo, hi + 1)
+        elif part.strip().isdigit():
+            out.append(int(part))
+    return out
+
+
+def _source_texts() -> list[tuple[str, str]]:
+    """(path, text) of every .py and .toml under src/, line breaks and comment markers folded into spaces so
+    that a citation wrapped over two lines reads as one."""
+    texts = []
+    for path in sorted(SRC.rglob("*")):
+        if path.suffix in (".py", ".toml") and path.is_file():
+            raw = path.read_text(encoding="utf-8")
+            texts.append((str(path.relative_to(ROOT)), re.sub(r"\s*\n\s*(?:#:?\s*)?", " ", raw)))
+    return texts
+
+
+def citation_problems(texts: list[tuple[str, str]]) -> list[str]:
+    """Citations of a section, step or equation label that docs/method.md does not define."""
+    sections, steps, labels = _method_structure()
+    problems = []
+    for name, text in texts:
+        for cite in _CITATION.finditer(text):
+            tail = re.split(r"(?<=[a-z0-9])\.\s|:\s", cite.group("tail"))[0]
+            for numbered in _NUMBERED.finditer(tail):
+                known = sections if numbered.group("kind").startswith("section") else steps
+                for n in _numbers(numbered.group("numbers")):
+                    if n not in known:
+                        problems.append(f"{name}: docs/method.md {numbered.group('kind')} {n} does not exist "
+                                        f"(cited as '{cite.group(0).strip()[:80]}')")
+        for label in _LABEL.finditer(text):
+            if int(label.group(1)) not in labels:
+                problems.append(f"{name}: equation label M{label.group(1)} is not defined in docs/method.md")
+    return problems
+
+
+def test_method_page_structure_is_read():
+    sections, steps, labels = _method_structure()
+    assert sections == set(range(1, 9))
+    assert steps == set(range(1, 11))
+    assert labels == set(range(1, 13))
+
+
+def test_method_citations_in_src_exist():
+    texts = _source_texts()
+    assert sum(len(_CITATION.findall(text)) for _, text in texts) > 50
+    problems = citation_problems(texts)
+    assert not problems, "\n".join(problems)
+
+
+def test_method_citation_check_catches_a_bad_citation():
+    bad = [("a.py", '"""Uses docs/method.md section 12 and steps 2, 11-12; M13."""'),
+           ("b.toml", "# docs/method.md's step 9\n# then M2")]
+    problems = citation_problems(bad)
+    assert len(problems) == 4, problems

@@ -1,4 +1,4 @@
-"""One time step of the coupled scheme, phase by phase, as METHOD.md section 2 lists them.
+"""One time step of the coupled scheme, phase by phase, as docs/method.md section 2 lists them.
 
 ``Model.step(dt)`` reads like the method: advect (C-CUP part 1, CIP), the
 free-surface particles' correction (M2), phi_3 from the bodies' SPH particles
@@ -51,7 +51,7 @@ class Numerics:
     #: fraction of U / dx (U the largest face speed of u*): the solve is repeated at a tighter
     #: tolerance when the relative residual ``poisson_rtol`` alone did not get there
     divergence_tolerance: float = 1e-8
-    #: one-sided free-surface particles repairing phi_liquid (METHOD.md section 3, M2, M6)
+    #: one-sided free-surface particles repairing phi_liquid (docs/method.md section 3, M2, M6)
     free_surface_particles: bool = False
     particles_per_cell: int | None = None   # default 4 in 2D, 8 in 3D
     particle_band: int = 3                  # cells on the liquid side of phi = 0.5
@@ -66,12 +66,12 @@ class Numerics:
     #: the last step, so the pressure solve sees where the wall is going (Body.predicted_velocities)
     elastic_predictor: bool = True
     #: M4 with free slip outside the bodies' phi_3 = 1/2 surface (only the normal velocity imposed
-    #: there); False: METHOD.md's no-slip blend over the whole smeared footprint
+    #: there); False: docs/method.md's no-slip blend over the whole smeared footprint
     body_slip: bool = False
     #: False: the gas in the cells a body's footprint covers, and one cell around them, is
     #: incompressible in M5 (phases.near_bodies); True: C-CUP's term counts it like any other gas
     body_gas_compressible: bool = True
-    #: pressure M12 reads for an elastic body: "grid", the grid pressure interpolated (METHOD.md
+    #: pressure M12 reads for an elastic body: "grid", the grid pressure interpolated (docs/method.md
     #: step 6), which inside the footprint holds the projection's constraint on the grid's copy of
     #: the body; "fluid", the fluid's pressure fitted from the cells of less than half solid around
     #: each particle (grid_transfer.fluid_pressure_at_points; cylinder-entry uses it). Rigid and
@@ -305,7 +305,7 @@ class Model:
 
     # --- the phases of one step ----------------------------------------------------------------
     def step(self, dt: float) -> StepReport:
-        """Advance the fluid and the bodies by ``dt`` seconds (METHOD.md section 2, steps 1-9)."""
+        """Advance the fluid and the bodies by ``dt`` seconds (docs/method.md section 2, steps 1-9)."""
         if dt == 0.0:
             return self.report
         if not self.fluid:

@@ -342,7 +342,7 @@ class Simulation:
         if phases:
             summary["phase_seconds"] = {k: round(v, 3) for k, v in sorted(phases.items(), key=lambda kv: -kv[1])}
         if bodies:
-            # the solid's sub-steps per fluid step, chosen from the two stable steps (METHOD.md section 2)
+            # the solid's sub-steps per fluid step, chosen from the two stable steps (docs/method.md section 2)
             summary["solid_substeps_mean"] = float(np.mean(substeps)) if substeps else 0.0
             summary["solid_substeps_max"] = int(max(substeps)) if substeps else 0
             summary["solid_particles"] = int(sum(b.particles.n for b in bodies))

@@ -1,8 +1,8 @@
-"""A coupled body: SPH particles that the fluid sees, and the law that moves them (METHOD.md sections 4, 5).
+"""A coupled body: SPH particles that the fluid sees, and the law that moves them (docs/method.md sections 4, 5).
 
 Every body, whatever its kind, is a set of SPH particles: they build phi_3 and impose
 their velocity on the grid (M2, M4), and they receive the fluid load M12. The kinds differ
-only in how the particles move over a fluid step (METHOD.md section 5):
+only in how the particles move over a fluid step (docs/method.md section 5):
 
 * ``elastic``: the full SPH solid (M7-M11), sub-stepped inside the fluid step by
   :meth:`SPHSolid.advance` (the sub-step count M comes from the two stable time steps);

@@ -1,4 +1,4 @@
-"""The fluid load on the SPH particles (METHOD.md section 4, M12) and its checks.
+"""The fluid load on the SPH particles (docs/method.md section 4, M12) and its checks.
 
 M12 samples the fluid pressure gradient with SPH over the body's own particles, with P_b
 the grid pressure interpolated to particle b (step 6):

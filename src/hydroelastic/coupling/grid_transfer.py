@@ -1,4 +1,4 @@
-"""Grid <-> SPH particle transfers of the coupling (METHOD.md steps 2, 4 and 6).
+"""Grid <-> SPH particle transfers of the coupling (docs/method.md steps 2, 4 and 6).
 
 * **Solid density function** (step 2, M2 for the solid): the SPH particles b of every body
   give each grid point x_g
@@ -281,7 +281,7 @@ def sample_at_points(grid: StaggeredGrid, array: np.ndarray, points, location: s
 
 
 def pressure_at_points(grid: StaggeredGrid, pressure: np.ndarray, points) -> np.ndarray:
-    """Cell-centre pressure (Pa) interpolated to points (N, d) m (METHOD.md step 6)."""
+    """Cell-centre pressure (Pa) interpolated to points (N, d) m (docs/method.md step 6)."""
     return sample_at_points(grid, pressure, points, CENTRE)
 
 

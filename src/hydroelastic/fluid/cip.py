@@ -1,4 +1,4 @@
-"""CIP advection (METHOD.md step 1, M3): one time step of df/dt + u . grad f = 0 carrying f and grad f.
+"""CIP advection (docs/method.md step 1, M3): one time step of df/dt + u . grad f = 0 carrying f and grad f.
 
 CIP (Yabe) carries a quantity ``f`` and its gradient ``g = grad f`` and interpolates
 upstream with the cubic Hermite polynomial through ``f`` and ``g`` at the two ends of

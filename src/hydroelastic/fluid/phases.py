@@ -1,4 +1,4 @@
-"""Mixture properties of the three phases (METHOD.md M1): rho = sum rho_I phi_I, mu = sum mu_I phi_I."""
+"""Mixture properties of the three phases (docs/method.md M1): rho = sum rho_I phi_I, mu = sum mu_I phi_I."""
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -1,4 +1,4 @@
-"""The variable-density pressure equation (METHOD.md M5) and the projection of the velocity.
+"""The variable-density pressure equation (docs/method.md M5) and the projection of the velocity.
 
     div( grad p / rho ) = div u* / dt  [ + (p - p^n) / (rho c^2 dt^2) ]      (M5)
     u = u* - dt grad p / rho

@@ -1,6 +1,6 @@
-"""Conservative, sharpening advection of the liquid fraction: THINC/WLIC in split flux form (METHOD.md step 1).
+"""Conservative, sharpening advection of the liquid fraction: THINC/WLIC in split flux form (docs/method.md step 1).
 
-METHOD.md step 1 allows a conservative or sharpening variant of CIP for ``phi``. This
+docs/method.md step 1 allows a conservative or sharpening variant of CIP for ``phi``. This
 module is one: THINC (Xiao, Honma and Kono 2005, "A simple algebraic interface capturing
 scheme using hyperbolic tangent function") with the weighted line interface calculation
 of Yokoi (2007, THINC/WLIC), directionally split, in flux form.

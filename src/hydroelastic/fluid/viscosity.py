@@ -1,4 +1,4 @@
-"""Viscous stress with variable viscosity and the Smagorinsky LES eddy viscosity (METHOD.md step 3).
+"""Viscous stress with variable viscosity and the Smagorinsky LES eddy viscosity (docs/method.md step 3).
 
 The viscous acceleration of velocity component ``c`` on its faces is the
 divergence of ``tau = mu (grad u + grad u^T)`` divided by the face density:

@@ -1,4 +1,4 @@
-"""Free-surface particles and the correction of the liquid density function (METHOD.md M2, M6, section 3).
+"""Free-surface particles and the correction of the liquid density function (docs/method.md M2, M6, section 3).
 
 What the fluid Model calls (arrays are the Model's storage arrays, halos filled)::
 
@@ -9,7 +9,7 @@ What the fluid Model calls (arrays are the Model's storage arrays, halos filled)
     if step % K == 0: particles.redistribute(phi_liquid)                         # section 3 (K = 10 tested)
 
 Moving the particles with the same velocity and over the same interval as phi keeps the two
-in step; METHOD.md step 9 moves them after the projection in u^{n+1}, which would let them
+in step; docs/method.md step 9 moves them after the projection in u^{n+1}, which would let them
 lag phi by one step at the next correction.
 """
 from .correction import correct_liquid_fraction, particle_estimate

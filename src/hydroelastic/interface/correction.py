@@ -1,4 +1,4 @@
-"""Correction of the liquid density function by the free-surface particles (METHOD.md step 2, M2).
+"""Correction of the liquid density function by the free-surface particles (docs/method.md step 2, M2).
 
 M2 raises the grid value where the particles say there is liquid, never lowers it::
 
@@ -38,14 +38,14 @@ The particles' estimate ``P`` comes in two forms (``method``):
       rarely moves that far in one revolution, 1.91 % / -0.59 %; ESCAPE = 0: 1.52 % / -0.14 %;
       a protrusion of half the radius (ESCAPE = -0.5) already creeps outwards (+5 % area).
 
-``"kernel"``: M2 as METHOD.md writes it
+``"kernel"``: M2 as docs/method.md writes it
     ``P = sum_p phi_p V_p W(|x_g - x_p|, h)``, ``W`` the cubic spline (support ``2h``),
     ``h = dx`` and ``V_p = dx^d / per_cell`` (a band filled at the target density sums to 1),
     every particle. Kept for comparison: the smoothed sum reaches past the surface into the gas,
     so every step lifts gas cells and the liquid grows without bound (measured on Zalesak 100:
     area +1044 % after one revolution).
 
-Volume-neutral variants (``conserve``; a documented deviation from METHOD.md's M2)
+Volume-neutral variants (``conserve``; a documented deviation from docs/method.md's M2)
     The one-sided M2 only adds liquid: where CIP/THINC put liquid in the gas nothing takes it
     away, and the liquid grows (single vortex 128: +6.3 % area with CIP, +15 % with THINC).
     Both variants take volume back out of the cells the particles do not *support*: with

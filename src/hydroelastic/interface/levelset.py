@@ -179,7 +179,7 @@ class InterfaceBand:
     distance: np.ndarray        # cell-centred, storage shape; +-far where no window reached
     points: np.ndarray          # (M, 3) surface points (m)
     normals: np.ndarray         # (M, 3) unit normals there, pointing into the liquid
-    interface_cells: np.ndarray  # (M0, 3) storage indices of the cells phi = 0.5 passes between
+    interface_cells: np.ndarray  # (M_0, 3) storage indices of the cells phi = 0.5 passes between
     far: float                  # (m) magnitude stored where the distance was not computed
 
     def at(self, grid: StaggeredGrid, positions: np.ndarray) -> np.ndarray:

@@ -1,8 +1,8 @@
-"""Free-surface particles (METHOD.md section 3, step 9, M6): one-sided, on the liquid side of phi = 0.5.
+"""Free-surface particles (docs/method.md section 3, step 9, M6): one-sided, on the liquid side of phi = 0.5.
 
 Structure of arrays: ``positions`` (N, 3) m (in 2D ``z`` is the cell-centre plane),
 ``radius`` (N,) m, ``phi_p`` (N,) the density function each carries (1: liquid; the particles
-are one-sided, METHOD.md section 3).
+are one-sided, docs/method.md section 3).
 
 * **Seeding**: every cell that meets the band ``r_min <= d <= band dx`` (``d`` the signed
   distance to phi = 0.5, liquid positive, from :mod:`.levelset`) gets ``per_cell`` particles
@@ -12,7 +12,7 @@ are one-sided, METHOD.md section 3).
   ``r = clamp(d, r_min, r_max)`` with ``r_min = 0.1 dx``, ``r_max = 0.5 dx``.
 * **Advection** (M6): ``dx_p/dt = u(x_p)`` by classical fourth-order Runge-Kutta, the
   velocity interpolated bilinearly (2D) / trilinearly (3D) from the staggered faces. A frozen
-  field (METHOD.md step 9: the updated velocity) or three fields (start, middle, end of the
+  field (docs/method.md step 9: the updated velocity) or three fields (start, middle, end of the
   step) for a time-dependent one.
 * **Redistribution** (Enright et al. 2002, one-sided), every ``K`` steps: delete particles
   that left the band (``d > band dx``), crossed into the gas by more than their radius
@@ -24,7 +24,7 @@ are one-sided, METHOD.md section 3).
   band keeps the particles the flow brought there and gets no new ones. The work runs over
   the band's cell list and the particles: cost proportional to the interface area.
 
-  Why the shallow refill (a deviation from METHOD.md section 3's "add where band cells hold
+  Why the shallow refill (a deviation from docs/method.md section 3's "add where band cells hold
   too few", measured with ``verification/interface.py``, shape error at t = T with particles,
   CIP, ``conserve="enclosed"``): where CIP smears liquid into the gas (the bulge the single
   vortex brings back from its filament), a refill down to the band's 3 dx covers the smear
@@ -33,7 +33,7 @@ are one-sided, METHOD.md section 3).
 
   | refill depth | single vortex 128 (seeds 0 / 1 / 2) | single vortex 64 | Zalesak 100 | Zalesak 200 |
   |---|---|---|---|---|
-  | 3 dx (the whole band, METHOD.md) | 11.1 % | 27.8 % | 1.46 % | 0.71 % |
+  | 3 dx (the whole band, docs/method.md) | 11.1 % | 27.8 % | 1.46 % | 0.71 % |
   | 1 dx | 8.5 / 9.0 / 8.9 % | 22.3 % | 1.48 % | |
   | 0.75 dx | 6.4 / 6.2 / 6.5 % | 21.5 % | 1.56 % | 0.72 % |
   | **0.5 dx** (default) | **6.1 / 6.1 / 5.8 %** | **21.2 %** | **1.43 %** | **0.72 %** |
@@ -51,9 +51,9 @@ from ..backend import FLOAT, loop_driver, loop_index, particle_kernel, prange
 from ..grid.staggered import FACES, StaggeredGrid
 from .levelset import InterfaceBand, enclosed_volume, signed_distance_band, storage_origin, trilinear
 
-#: Target particles per band cell by dimension (METHOD.md section 3).
+#: Target particles per band cell by dimension (docs/method.md section 3).
 DEFAULT_PER_CELL = {2: 4, 3: 8}
-#: Radius bounds as fractions of dx (METHOD.md section 3).
+#: Radius bounds as fractions of dx (docs/method.md section 3).
 RADIUS_MIN, RADIUS_MAX = 0.1, 0.5
 
 
@@ -162,7 +162,7 @@ class FreeSurfaceParticles:
     per_cell: int = 4
     max_per_cell: int = 8
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
-    #: (dx) a particle is deleted as "in the gas" once d < -(r + gas_margin dx); 0 is METHOD.md's
+    #: (dx) a particle is deleted as "in the gas" once d < -(r + gas_margin dx); 0 is docs/method.md's
     #: rule (section 3) and keeps every particle within its radius of the liquid after a
     #: redistribution. Opt-in > 0 keeps escaped particles longer (see verification/interface.py).
     gas_margin: float = 0.0

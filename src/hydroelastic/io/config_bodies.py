@@ -1,6 +1,6 @@
 """Typed ``[[bodies]]`` tables of a case file: the solid bodies, their material, motion and gauges (SI units).
 
-A body is a shape filled with SPH particles at ``spacing`` (METHOD.md sections 4 and 5). Its
+A body is a shape filled with SPH particles at ``spacing`` (docs/method.md sections 4 and 5). Its
 ``kind`` says how it moves: ``elastic`` (the SPH solid, M7-M11), ``rigid`` (Newton-Euler with
 each DOF free or fixed) or ``prescribed`` (a given constant velocity and rotation rate). The
 cross-checks against the domain (vector lengths, inside the walls) run in
@@ -25,7 +25,7 @@ MAX_BODY_PARTICLES = 5_000_000
 
 
 class MaterialSpec(_Model):
-    """An isotropic elastic(-plastic) material (METHOD.md M9-M11)."""
+    """An isotropic elastic(-plastic) material (docs/method.md M9-M11)."""
 
     density: float = _field(unit="kg/m^3", doc="density", gt=0)
     youngs_modulus: float = _field(unit="Pa", doc="Young's modulus E", gt=0)

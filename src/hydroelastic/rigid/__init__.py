@@ -1,4 +1,4 @@
-"""Rigid motion of a body (METHOD.md section 5): quaternions, mass properties, Newton–Euler with
+"""Rigid motion of a body (docs/method.md section 5): quaternions, mass properties, Newton–Euler with
 per-DOF constraints, and the rigid part of a deforming particle set's motion."""
 from hydroelastic.rigid import quaternion
 from hydroelastic.rigid.body import (DOF_NAMES, ROTATION_SCHEMES, Fixed, Prescribed, RigidBody, euler_rate_matrix,

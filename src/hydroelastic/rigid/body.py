@@ -1,4 +1,4 @@
-"""Newton–Euler motion of a rigid body with per-DOF constraints (METHOD.md section 5).
+"""Newton–Euler motion of a rigid body with per-DOF constraints (docs/method.md section 5).
 
 Translation ``M dv/dt = F + M g`` and rotation ``I dw/dt + w x I w = T`` (body frame), with
 the force ``F`` (N, inertial frame) and the torque ``T`` about the centre of gravity (N m,

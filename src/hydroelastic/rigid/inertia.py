@@ -1,4 +1,4 @@
-"""Mass properties of a body from its particles (METHOD.md section 5, after Baraff).
+"""Mass properties of a body from its particles (docs/method.md section 5, after Baraff).
 
     r_g = sum m_i r_i / M        I = sum m_i ((r_i - r_g).(r_i - r_g) 1 - (r_i - r_g)(r_i - r_g)^T)
 

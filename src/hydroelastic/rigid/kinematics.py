@@ -1,4 +1,4 @@
-"""The rigid part of a particle set's motion, and what is left: the deformation (METHOD.md section 5).
+"""The rigid part of a particle set's motion, and what is left: the deformation (docs/method.md section 5).
 
 Given reference positions ``X`` and current positions ``x`` of particles with masses ``m``,
 the best rigid fit ``x ~ c + R (X - C)`` minimises ``sum m |x - c - R (X - C)|^2``:

@@ -1,4 +1,4 @@
-"""Unit quaternion algebra for the orientation of a rigid body (METHOD.md section 5).
+"""Unit quaternion algebra for the orientation of a rigid body (docs/method.md section 5).
 
 Conventions, used everywhere in ``hydroelastic.rigid``:
 

@@ -1,4 +1,4 @@
-"""The SPH elastic-plastic solid (METHOD.md section 4, M7-M11), standalone: particles, material, sub-steps."""
+"""The SPH elastic-plastic solid (docs/method.md section 4, M7-M11), standalone: particles, material, sub-steps."""
 from hydroelastic.solid.kernels import (SUPPORT, corrected_gradient, kernel, kernel_derivative, kernel_gradient,
                                         normalisation)
 from hydroelastic.solid.materials import (FAILURE_KINDS, MATERIALS, FailureCriterion, Material, radial_return,

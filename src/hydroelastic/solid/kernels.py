@@ -1,4 +1,4 @@
-"""Cubic-spline SPH kernel W(r, h) and its gradient, in 1D, 2D and 3D (METHOD.md section 4).
+"""Cubic-spline SPH kernel W(r, h) and its gradient, in 1D, 2D and 3D (docs/method.md section 4).
 
 Monaghan's M4 cubic spline with support radius 2h, q = r / h:
 

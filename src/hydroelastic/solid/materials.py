@@ -28,7 +28,7 @@ import numpy as np
 
 from ..backend import FLOAT, loop_driver, loop_index, particle_kernel, prange
 
-#: Failure criteria a material may carry (METHOD.md section 4, fracture).
+#: Failure criteria a material may carry (docs/method.md section 4, fracture).
 FAILURE_KINDS = ("max-principal-strain", "plastic-strain")
 
 
@@ -124,7 +124,7 @@ def register_material(name: str, material: Material) -> Material:
 
 # Gray, Monaghan & Swift (2001) oscillating plate; also the Hoppe ring example of the reference notes
 register_material("gms-rubber", Material(1000.0, 2.0e6, 0.3975))
-# the paper's PVC ring (METHOD.md section 8)
+# the paper's PVC ring (docs/method.md section 8)
 register_material("pvc", Material(1700.0, 3.4e9, 0.38))
 # a mild steel with linear hardening, for plastic tests
 register_material("mild-steel", Material(7850.0, 200.0e9, 0.3, yield_stress=250.0e6, hardening_modulus=20.0e9))

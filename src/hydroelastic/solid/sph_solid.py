@@ -1,4 +1,4 @@
-"""The SPH elastic-plastic solid: one sub-step of M7-M11 (METHOD.md section 4).
+"""The SPH elastic-plastic solid: one sub-step of M7-M11 (docs/method.md section 4).
 
 Updated-Lagrangian SPH after Gray, Monaghan & Swift (2001), cubic spline with h = 1.3
 spacings by default (support 2h). Per particle a, sums over neighbours b with
@@ -44,7 +44,7 @@ a; v += dt/2 a. Fixed velocity components follow the prescribed velocity through
 The stable step is dt = cfl h / (c_p + max |v|) with c_p the longitudinal wave speed;
 :meth:`SPHSolid.advance` covers any dt in equal sub-steps no larger than that.
 
-Fracture (``fracture="bonds"``, the default; METHOD.md section 4) is by pair bonds: the
+Fracture (``fracture="bonds"``, the default; docs/method.md section 4) is by pair bonds: the
 neighbour pairs of the initial configuration (:func:`.strain.reference_neighbours`) are the
 bonds, and a bond breaks for good when its material's failure criterion is exceeded on it:
 
@@ -594,7 +594,7 @@ class SPHSolid:
         self.step_count += 1
 
     def advance(self, dt: float) -> int:
-        """Advance ``dt`` seconds in equal stable sub-steps (the solid's M of METHOD.md section 2); return M."""
+        """Advance ``dt`` seconds in equal stable sub-steps (the solid's M of docs/method.md section 2); return M."""
         if dt <= 0.0:
             return 0
         substeps = max(1, math.ceil(dt / self.stable_dt() * (1.0 - 1e-12)))

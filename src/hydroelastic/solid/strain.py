@@ -1,4 +1,4 @@
-"""Strain output: small strain in the body frame from the deformation gradient (METHOD.md section 4).
+"""Strain output: small strain in the body frame from the deformation gradient (docs/method.md section 4).
 
 The deformation gradient against the initial configuration X (reference positions,
 reference volumes V0, neighbours found once in X) is the kernel-corrected SPH gradient

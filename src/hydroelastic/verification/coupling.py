@@ -1,4 +1,4 @@
-"""Verification of the two-way coupling (METHOD.md steps 2, 4, 6-8; M2, M4, M12; section 7).
+"""Verification of the two-way coupling (docs/method.md steps 2, 4, 6-8; M2, M4, M12; section 7).
 
 - ``buoyancy``: a rigid body held at rest, submerged in still water: the net M12 force equals
   the buoyancy rho g V (Archimedes) within 1 % in 2D and 3D, and equals the surface integral

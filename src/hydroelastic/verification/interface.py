@@ -32,7 +32,7 @@ Choices measured on the way (shape error / area error at t = T):
   tangent transformation of phi (``sharpen="tangent"``, an option of this driver) does not
   help: Zalesak 100 11.3 % (eps 0.01), 6.5 % (0.1), 2.2 % (0.3); single vortex 128 18.6 %,
   17.4 %, 18.3 % against 18.4 % plain. Not used.
-* M2 in METHOD.md's kernel form (``method="kernel"``): the kernel sum reaches into the gas and
+* M2 in docs/method.md's kernel form (``method="kernel"``): the kernel sum reaches into the gas and
   the liquid grows without bound (Zalesak 100: area +1044 %; single vortex 64: +1313 %).
 * redistribution every 5, 10 or 20 steps: single vortex 64, 25.9 %, 25.8 %, 26.1 %.
 
@@ -55,7 +55,7 @@ particle supports. Shape / area error at t = T with CIP (without particles 2.09 
 1.52 % / -0.14 %, 25.8 % / +5.0 %, 11.3 % / +6.3 %; "enclosed" 1.46 % / -0.16 %,
 27.8 % / -0.81 %, 11.1 % / -0.13 %; "enclosed" with the particles' opt-in ``gas_margin=1.5``
 (``run_case(..., gas_margin=1.5)``: escaped particles live until 1.5 dx beyond their radius,
-a deviation from METHOD.md section 3) 1.41 % / -0.13 %, 17.8 % / +0.57 %, 6.48 % / -0.02 %:
+a deviation from docs/method.md section 3) 1.41 % / -0.13 %, 17.8 % / +0.57 %, 6.48 % / -0.02 %:
 the single-vortex target (area <= 2 %, shape error halved) is met that way, Zalesak's ratio
 (1.48) is not.
 
@@ -134,8 +134,8 @@ from ..operators.staggered_ops import velocity_faces_to_location
 from ..io.figures import pyplot
 from .base import Metric, VerificationResult, progress, register
 
-CFL = 0.25                 # METHOD.md section 2: advective CFL <= 0.25
-REDISTRIBUTE_EVERY = 10    # steps between redistributions (METHOD.md step 9's K)
+CFL = 0.25                 # docs/method.md section 2: advective CFL <= 0.25
+REDISTRIBUTE_EVERY = 10    # steps between redistributions (docs/method.md step 9's K)
 SUB = 4                    # sample points per cell and axis for areas
 TANGENT_EPS = 0.01         # tangent transformation keeps phi in (eps/2, 1 - eps/2)
 INITIAL_PROFILE = "ramp"   # initial phi: clamp(1/2 + d/dx, 0, 1) of the exact distance (see initial_phi)
@@ -263,7 +263,7 @@ def run_case(flow: Flow, n: int, particles: bool, sharpen: str | None = None, me
     ``scheme``: ``"cip"`` (M3, clipped) or ``"thinc"`` (THINC/WLIC in flux form, ``fluid.thinc``;
     grad is then the central gradient of phi, as ``Model.advect`` keeps it). ``conserve``: the
     volume-neutral variant of M2 (``interface.correction``, default ``"enclosed"``; None: M2 alone).
-    ``gas_margin`` (dx): the particles' opt-in deletion margin on the gas side (0: METHOD.md's rule).
+    ``gas_margin`` (dx): the particles' opt-in deletion margin on the gas side (0: docs/method.md's rule).
     """
     grid = StaggeredGrid((n, n, 1), 1.0 / n, dimension=2)
     bcs = BoundaryConditions.closed()

@@ -47,7 +47,7 @@ from ..operators.staggered_ops import velocity_faces_to_location
 from .base import Metric, VerificationResult, progress, register
 from .interface import REDISTRIBUTE_EVERY
 
-CFL = 0.25             # METHOD.md section 2
+CFL = 0.25             # docs/method.md section 2
 SUB = 2                # sample points per cell and axis for volumes
 RADIUS, CENTRE_XYZ = 0.15, (0.35, 0.35, 0.35)
 VOLUME_TARGET = 0.05   # the target for the volume error at t = T

@@ -1,4 +1,5 @@
-"""Verification of the rigid motion (METHOD.md section 5): Newton–Euler with constraints, and rigid-part extraction.
+"""Verification of the rigid motion (docs/method.md section 5): Newton–Euler with constraints, and rigid-part
+extraction.
 
 ``rigid-body``: the torque-free tennis-racket (Dzhanibekov) flip against the exact Jacobi-elliptic
 solution, with the invariants it must keep; free fall against the parabola; heave and pitch free

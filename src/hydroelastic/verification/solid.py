@@ -5,7 +5,7 @@
   thin-plate theory (plane strain), 0.2541 s and V_f c0 / omega.
 - ``ring-vibration``: free thin ring started in its n = 2 (and n = 3) inextensional
   ovalling mode; frequency against Hoppe's in-vacuo formula, plane strain. Then the paper's
-  PVC ring (METHOD.md section 8: outer diameter 0.15 m, wall 15 mm, h / R = 0.22), whose
+  PVC ring (docs/method.md section 8: outer diameter 0.15 m, wall 15 mm, h / R = 0.22), whose
   n = 2 and n = 3 frequencies are reported against thin-ring (Hoppe) and thick-ring
   (Timoshenko-type: extension, shear, rotary inertia; :mod:`hydroelastic.solid.ring_theory`)
   theory, and checked against the thick one. :func:`pvc_ring_frequency` gives the predictions.
@@ -173,7 +173,7 @@ def ring_frequency(n: int, material: Material = RUBBER) -> float:
     return math.sqrt(omega2) / (2.0 * math.pi)
 
 
-# the paper's PVC ring (METHOD.md section 8)
+# the paper's PVC ring (docs/method.md section 8)
 PVC = Material(density=1700.0, youngs_modulus=3.4e9, poisson_ratio=0.38)
 PVC_OUTER_RADIUS = 0.075   # m (outer diameter 0.15 m)
 PVC_THICKNESS = 0.015      # m

@@ -1,4 +1,4 @@
-"""Variable-density pressure Poisson solvers (METHOD.md equation M5).
+"""Variable-density pressure Poisson solvers (docs/method.md equation M5).
 
 M5:  div(grad p / rho) = div u*/dt [+ (p - p^n)/(rho c^2 dt^2)],
 discretised (see :mod:`.operator`) as the symmetric positive (semi-)definite

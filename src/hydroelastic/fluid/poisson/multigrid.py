@@ -1,4 +1,4 @@
-"""Geometric multigrid-preconditioned conjugate gradients (MGPCG) for METHOD.md M5.
+"""Geometric multigrid-preconditioned conjugate gradients (MGPCG) for docs/method.md M5.
 
 Solves A p = b for the variable-density pressure operator of
 :mod:`.operator` (M5: div(grad p / rho) = div u*/dt [+ (p - p^n)/(rho c^2 dt^2)]).

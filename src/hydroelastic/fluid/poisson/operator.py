@@ -1,4 +1,4 @@
-"""The discrete variable-density pressure operator A of METHOD.md equation M5.
+"""The discrete variable-density pressure operator A of docs/method.md equation M5.
 
 M5 reads  div(grad p / rho) = div u*/dt [+ (p - p^n)/(rho c^2 dt^2)].  Written
 with the sign that makes it symmetric positive (semi-)definite, the cell-centred

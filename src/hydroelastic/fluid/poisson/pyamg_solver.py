@@ -1,4 +1,4 @@
-"""Algebraic multigrid (pyamg Ruge-Stuben) as CG preconditioner for METHOD.md M5.
+"""Algebraic multigrid (pyamg Ruge-Stuben) as CG preconditioner for docs/method.md M5.
 
 The reference solver: it assembles the same matrix as :mod:`.operator`
 (``assemble_matrix``) and builds a classical Ruge-Stuben hierarchy on every
