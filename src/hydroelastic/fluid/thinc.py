@@ -17,8 +17,9 @@ grid's own; ``X`` the coordinate across the upwind cell in cell widths)::
 * Reconstruction in the upwind cell (WLIC): ``w_a P_THINC + (1 - w_a) phi_i``, the weight
   ``w_a = |n_a| / (|n_x| + |n_y| + |n_z|)`` from the normal of phi at the start of the step,
   Youngs' stencil (differences across the cell smoothed (1, 2, 1) over the 3 x 3 (x 3)
-  neighbours; central differences are the option ``normal="central"``): a surface across the sweep gets the tanh profile, one along it the
-  cell's own value (a line parallel to the sweep). THINC::
+  neighbours; central differences are the option ``normal="central"``): a surface across the
+  sweep gets the tanh profile, one along it the cell's own value (a line parallel to the sweep).
+  THINC::
 
       P(X) = (1 + gamma tanh(beta (X - X~))) / 2,   gamma = sign(phi_{i+1} - phi_{i-1})
 
@@ -42,34 +43,12 @@ interior along its own axis and those already swept, and two halo rows along the
 still to sweep, into a scratch copy. One code path serves 2D and 3D (``sz = 0``: no z
 sweep).
 
-Measured (``hydroelastic verify``, CFL 0.25; area / volume error of the region phi >= 1/2 and
-shape error = area of its symmetric difference with the exact shape, both as fractions of the
-exact area; dam break: front (Z - Z_exp) / Z_exp at T = 1.5, 2, 2.5, 3 and the largest relative
-change of sum(phi) up to T = 6; "+p": with the free-surface particles)::
-
-    problem            grid     CIP              CIP+p            THINC/WLIC       THINC/WLIC+p
-    zalesak            100^2    -0.75% / 2.09%   -0.14% / 1.52%   -0.38% / 3.86%   +2.65% / 3.20%
-    zalesak            200^2       -   / 0.92%   +0.01% / 0.73%   -0.07% / 1.42%   +1.40% / 1.53%
-    single-vortex       64^2    -22.1% / 46.8%   +5.0% / 25.8%    -1.13% / 15.8%   +45.2% / 45.9%
-    single-vortex      128^2       -   / 18.4%   +6.3% / 11.3%    -0.27% / 2.91%   +15.1% / 15.1%
-    deformation-3d      64^3    -18.7% / 22.3%                    -2.81% / 23.6%
-    dam-break front     a/20    +13.9 +13.4 +11.2 +9.5 %          +14.4 +14.2 +12.2 +10.6 %
-    dam-break front     a/40    +15.1 % at T = 1.5 (issue 3)      +15.5 +15.2 +13.2 +11.7 %
-    dam-break volume    a/20    0.62 %                            0.004 %
-    dam-break volume    a/40    1.14 %, +p 1.65 %                 0.002 %, +p 2.6 %
-
-THINC/WLIC conserves the liquid (the dam-break drift is the Weymouth-Yue term where the
-compressible gas has div U != 0 in mixed cells) and keeps thin structures (single vortex 128:
-area / shape error 0.3 % / 2.9 % against CIP's 6.3 % / 11.3 % with particles), but rounds
-Zalesak's corners (shape error about 2x CIP's). Measured on the way: central-difference
-normals instead of Youngs' (Zalesak 100 3.88 %, single vortex 64 32.9 %, 128 6.17 %); with them, beta =
-2.5 instead of 3.5 (Zalesak 100 3.28 %, dam-break a/40 T = 1.5 +15.6 %); plain split THINC
-(``wlic=False``: Zalesak 100 17.6 %). With the one-sided free-surface particles it is worse
-than without: M2 only adds liquid, and a conservative scheme never loses it again, so every
-spurious "escape" of a particle accumulates (CIP's own losses hid this). The default stays
-``"cip"`` (``numerics.phi_scheme``): THINC's a/40 front at T = 1.5 is +15.5 %, outside the
--5 % / +15 % band the switch was conditioned on (CIP's is +15.1 %); see docs/architecture.md,
-"Liquid fraction advection".
+THINC/WLIC conserves the liquid and keeps thin structures but rounds sharp corners; with the
+one-sided free-surface particles it is worse than without (M2 only adds liquid, and a conservative
+scheme never loses it again). The default stays ``"cip"`` (``numerics.phi_scheme``):
+docs/architecture.md, "Liquid fraction advection". Measured studies (the scheme against CIP on the
+interface problems and the dam break, and the variants tried: central normals, beta, plain split
+THINC): docs/notes/liquid-fraction-schemes.md.
 """
 from __future__ import annotations
 

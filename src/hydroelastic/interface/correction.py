@@ -28,26 +28,19 @@ The particles' estimate ``P`` comes in two forms (``method``):
     at most its own protrusion, without sharpening or widening the profile. Only the 3 x 3
     (x 3) cells around an escaped particle can change (``r_p + 1.5 dx`` reach).
 
-    Measured alternatives (``verification/interface.py``, Zalesak 100 x 100, shape error /
-    area error at t = T; without particles 2.09 % / -0.75 %):
-
-    * every particle, ``P = clamp(0.5 + d_P / dx, 0, 1)`` (a 1-cell ramp): the ramp is sharper
-      than the CIP profile, so the liquid side is re-steepened every step and the surface
-      creeps outwards: area +5.4 %;
-    * escaped particles "by more than their radius" (Enright's ESCAPE = 1): the CIP surface
-      rarely moves that far in one revolution, 1.91 % / -0.59 %; ESCAPE = 0: 1.52 % / -0.14 %;
-      a protrusion of half the radius (ESCAPE = -0.5) already creeps outwards (+5 % area).
+    The alternatives measured (every particle with a 1-cell ramp, other ESCAPE values):
+    docs/notes/zalesak-and-particles.md.
 
 ``"kernel"``: M2 as docs/method.md writes it
     ``P = sum_p phi_p V_p W(|x_g - x_p|, h)``, ``W`` the cubic spline (support ``2h``),
     ``h = dx`` and ``V_p = dx^d / per_cell`` (a band filled at the target density sums to 1),
     every particle. Kept for comparison: the smoothed sum reaches past the surface into the gas,
-    so every step lifts gas cells and the liquid grows without bound (measured on Zalesak 100:
-    area +1044 % after one revolution).
+    so every step lifts gas cells and the liquid grows without bound (Zalesak's disk, one
+    revolution).
 
 Volume-neutral variants (``conserve``; a documented deviation from docs/method.md's M2)
     The one-sided M2 only adds liquid: where CIP/THINC put liquid in the gas nothing takes it
-    away, and the liquid grows (single vortex 128: +6.3 % area with CIP, +15 % with THINC).
+    away, and the liquid grows (on the single vortex with CIP, and more with THINC).
     Both variants take volume back out of the cells the particles do not *support*: with
     ``d_P^all`` the envelope ``max_p (r_p - |x - x_p|)`` of every particle's sphere (not only the
     escaped ones, stamped on the cells within ``SUPPORT_REACH`` cells of each particle), a band
@@ -60,35 +53,18 @@ Volume-neutral variants (``conserve``; a documented deviation from docs/method.m
     * ``"added"``: remove what M2 added in this call, so M2 is exactly volume-neutral (with the
       conservative THINC, sum(phi) is then conserved to rounding); what the unsupported cells
       cannot hold comes off the interface cells in proportion to phi (1 - phi)
-      (:func:`remove_on_interface`): where the particles support nearly every surface cell, as on
-      a dam-break column early on, 16-81 % of M2's addition stayed without it (a / 20, a / 10,
-      first 60 steps);
+      (:func:`remove_on_interface`): needed where the particles support nearly every surface cell,
+      as on a dam-break column early on;
     * ``"enclosed"`` (the verification driver's default): after M2, bring the volume inside
       phi = 0.5 (``levelset.enclosed_volume``, sum of clamp(1/2 + d_G/dx, 0, 1) dx^d) back down
       to the value at seeding (``FreeSurfaceParticles.enclosed_volume``) whenever it exceeds it.
       The volume the incompressible flow keeps is the one bounded by the surface, not sum(phi):
       CIP's smeared tails (phi < 1/2) hold volume that no surface encloses, so holding sum(phi)
-      (tried: single vortex 128, -5.7 % area, 12.6 % shape) removes real liquid. A closed domain
-      is assumed; with inflow or outflow the target must follow the boundary fluxes.
+      removes real liquid. A closed domain is assumed; with inflow or outflow the target must
+      follow the boundary fluxes.
 
-    Measured (CIP, CFL 0.25, shape error / area error of phi >= 1/2, fractions of the exact
-    area; without particles Zalesak 100 2.09 % / -0.75 %, single vortex 64 46.8 % / -22.1 %,
-    128 18.4 % / -1.2 %): M2 alone 1.52 % / -0.14 %, 25.8 % / +5.0 %, 11.3 % / +6.3 %;
-    ``"added"`` 1.48 % / -0.12 %, 37.6 % / -23.3 %, 11.4 % / +2.1 % (measured with cells up to
-    2 dx into the gas and the whole band inside as candidates); ``"enclosed"`` 1.46 % / -0.16 %,
-    27.8 % / -0.81 %, 11.1 % / -0.13 %; ``"enclosed"`` with the particles' opt-in ``gas_margin``
-    1.5 (escaped particles kept until 1.5 dx beyond their radius, so a filament the grid lost is
-    still marked when the flow brings it back) 1.41 % / -0.13 %, 17.8 % / +0.57 %,
-    6.48 % / -0.02 % (ratios 1.48, 2.63, 2.84). With THINC (``scheme="thinc"``; alone 3.86 % /
-    -0.38 %, 15.8 % / -1.13 %, 2.91 % / -0.27 %) every variant stays worse than THINC alone:
-    ``"enclosed"`` 3.78 % / +0.89 %, 38.7 % / +1.89 %, 14.3 % / +1.72 % (measured before the
-    SUPPORT_BAND restriction); with ``gas_margin`` 1.5 it breaks down on the vortex (65 %).
-    Tried and dropped: weights from the plain gap without the r_max cap
-    (removes the liquid inside thin filaments: holes), an effective radius of 0.5-0.8 dx for
-    escaped particles (runaway growth, area +100 %), seeding refills no nearer than 0.3-0.5 dx
-    to the surface (1.71 % on Zalesak), 8 or 16 particles per cell (Zalesak 1.42 %, 1.36 %),
-    ESCAPE = -0.25 / -0.5 together with ``"enclosed"`` (Zalesak 1.32 % / 1.30 %, but single
-    vortex 128 6.9 % / 10.5 % and 64 25.5 % / 24.1 %).
+    Measured studies (every variant on Zalesak's disk and the single vortex, with CIP and THINC,
+    and what was tried and dropped): docs/notes/zalesak-and-particles.md.
 
 After the change, the CIP gradient gets Yabe's non-advection update
 ``grad += grad(phi' - phi)`` (central differences, interior cells), scattered from the changed

@@ -25,21 +25,11 @@ are one-sided, docs/method.md section 3).
   the band's cell list and the particles: cost proportional to the interface area.
 
   Why the shallow refill (a deviation from docs/method.md section 3's "add where band cells hold
-  too few", measured with ``verification/interface.py``, shape error at t = T with particles,
-  CIP, ``conserve="enclosed"``): where CIP smears liquid into the gas (the bulge the single
-  vortex brings back from its filament), a refill down to the band's 3 dx covers the smear
-  with particles seeded on the grid's own error, and the volume-neutral correction then finds
-  it supported. Refilling only the layer under the surface leaves it unsupported below that.
-
-  | refill depth | single vortex 128 (seeds 0 / 1 / 2) | single vortex 64 | Zalesak 100 | Zalesak 200 |
-  |---|---|---|---|---|
-  | 3 dx (the whole band, docs/method.md) | 11.1 % | 27.8 % | 1.46 % | 0.71 % |
-  | 1 dx | 8.5 / 9.0 / 8.9 % | 22.3 % | 1.48 % | |
-  | 0.75 dx | 6.4 / 6.2 / 6.5 % | 21.5 % | 1.56 % | 0.72 % |
-  | **0.5 dx** (default) | **6.1 / 6.1 / 5.8 %** | **21.2 %** | **1.43 %** | **0.72 %** |
-
-  Without particles: 18.4 %, 46.8 %, 2.09 %, 0.92 %. A band of 1 cell for everything (seeding
-  and deletion too) instead: 9.9 % (single vortex 128) and 1.58 % (Zalesak 100).
+  too few"): where CIP smears liquid into the gas (the bulge the single vortex brings back from its
+  filament), a refill down to the band's 3 dx covers the smear with particles seeded on the grid's
+  own error, and the volume-neutral correction then finds it supported. Refilling only the layer
+  under the surface leaves it unsupported below that. Measured by refill depth
+  (``verification/interface.py``): docs/notes/zalesak-and-particles.md.
 """
 from __future__ import annotations
 

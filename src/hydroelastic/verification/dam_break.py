@@ -3,30 +3,13 @@
 Quick: a / 10 to T = 3.05 with the case's default phi scheme. Full: a / 20, a / 40 and a / 40 with
 free-surface particles to T = 6, each with ``numerics.phi_scheme`` "cip" and "thinc" (metric names
 end in the scheme). The case holds the liquid volume through the CIP clip
-(``numerics.phi_volume_correction``; THINC conserves by itself). Measured numbers:
-docs/architecture.md, "Liquid fraction advection".
+(``numerics.phi_volume_correction``; THINC conserves by itself).
 
-With particles the front at T = 1.5 sits on the band's +15 % edge, and the particles' random seed
-(``numerics.seed``; 0 here) moves it by more than that edge is missed by (a / 40, 2026-12-19): CIP
-+15.1 / +14.9 / +13.9 %, THINC +15.1 / +15.1 / +15.3 % for seeds 0 / 1 / 2 (+14.6 % without
-particles: they keep the thin tongue at the front that CIP alone thins away).
-
-Where the converged front lies (2026-12-20, a / 40, particles, CIP, seed 0, T = 1.5): the front read
-at phi = 0.05 / 0.2 / 0.5 / 0.8 along the first cell row is +16.9 / +16.1 / +15.1 / +14.0 %, the
-liquid at the 0.5 front is 1.8 mm (1.3 cells) deep, so no film thinner than a cell sets it; CFL 0.25
-instead of the case's 0.5 gives +15.5 %, and a / 20 -> a / 40 moves it from +13.8 to +14.6 % without
-particles: the free-slip front converges at about +15-16 %, on the band's upper edge. A no-slip
-floor (``boundaries.y_low.slip = false``) gives +11.4 / +10.5 / +7.8 / +6.3 % at T = 1.5 / 2 / 2.5
-/ 3 (the band quotes interFoam runs; the benchmark's interFoam, with the tutorial's no-slip walls,
-is +14 % at T = 1.5: benchmarks/README.md).
-
-Grid and step (2026-12-20, later; CIP, T = 1.5 / 2 / 2.5 / 3, scratch runs of ``_run``): without
-particles a / 40 +14.6 / +13.9 / +11.7 / +10.1 %, a / 80 +14.9 / +14.7 / +12.7 / +11.2 %, a / 160
-+15.3 / +15.3 / +13.5 / +11.9 %; a / 80 at CFL 0.25 +15.3 / +15.2 / +13.3 / +11.7 %, with particles
-+15.0 / +15.0 / +13.0 / +11.5 %. With particles at a / 40, seeds 0-5 give +15.1 / +14.9 / +13.9 /
-+15.1 / +15.2 / +14.9 % at T = 1.5. The free-slip front at T = 1.5 moves out with every refinement,
-reaches the band's +15 % edge at a / 80 and passes it at a / 160 (and at a / 80 with the shorter
-step): on the grid the issue names (a / 40) the front is inside the band or not by the seed.
+The band (-5 % / +15 % at T = 1.5 ... 3 on a / 40) is the issue's: the experiment's gate lags, and
+converged interFoam runs are 9-15 % ahead of it. The free-slip front converges onto the band's upper
+edge, so at a / 40 the particles' random seed (``numerics.seed``; 0 here) decides whether the front at
+T = 1.5 lies inside it. Measured studies (the seed, the grid and the step, a no-slip floor):
+docs/notes/dam-break-front.md; by scheme: docs/notes/liquid-fraction-schemes.md.
 """
 from __future__ import annotations
 

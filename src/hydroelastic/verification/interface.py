@@ -26,93 +26,24 @@ between that region and the exact shape (shape error), with and without particle
 liquid volume sum(phi) dx^2 is in the notes. The initial phi already has a shape error of
 0.6 % (Zalesak, 100 x 100) by this measure.
 
-Choices measured on the way (shape error / area error at t = T):
+The driver's options (``run_case``): ``sharpen="tangent"`` (the tangent transformation of phi),
+``method="kernel"`` (M2 in docs/method.md's kernel form), ``scheme="thinc"`` (THINC/WLIC,
+``fluid/thinc.py``; ``numerics.phi_scheme`` in a case), ``conserve`` (M2's volume-neutral variants,
+``interface/correction.py``) and ``gas_margin`` (escaped particles kept until that many dx beyond
+their radius, a deviation from docs/method.md section 3). The defaults: plain CIP, M2 in the distance
+form with ``conserve="enclosed"`` (in a case file ``numerics.particle_conservation = "enclosed"``,
+opt-in there: after M2 the volume inside phi = 1/2 is brought back to its value at seeding from the
+cells no particle supports), and the particles' shallow refill (new particles only within 0.5 dx of
+the surface, ``FreeSurfaceParticles.refill_depth``).
 
-* sharpening: plain CIP is not too diffusive here (Zalesak 100: 2.09 % / -0.75 %). The
-  tangent transformation of phi (``sharpen="tangent"``, an option of this driver) does not
-  help: Zalesak 100 11.3 % (eps 0.01), 6.5 % (0.1), 2.2 % (0.3); single vortex 128 18.6 %,
-  17.4 %, 18.3 % against 18.4 % plain. Not used.
-* M2 in docs/method.md's kernel form (``method="kernel"``): the kernel sum reaches into the gas and
-  the liquid grows without bound (Zalesak 100: area +1044 %; single vortex 64: +1313 %).
-* redistribution every 5, 10 or 20 steps: single vortex 64, 25.9 %, 25.8 %, 26.1 %.
+THINC/WLIC is run beside CIP in every run, without particles (metrics ``*_thinc_area_error``, held to
+the issue's 2 %, and ``*_thinc_shape_error``, a regression floor of CRITERIA_THINC) and, in the full
+runs, with them (notes). The particles are one-sided: M2 only adds liquid, so where CIP puts liquid
+in the gas (the rounded inner corners of Zalesak's slot) no particle can take it away; this is why
+Zalesak misses the issue's shape-error ratio of 2 (CRITERIA below).
 
-THINC/WLIC (``fluid/thinc.py``, ``scheme="thinc"`` here, ``numerics.phi_scheme`` in a case) is
-measured beside CIP in every run, without particles (metrics ``*_thinc_area_error``, held to the
-issue's 2 %, and ``*_thinc_shape_error``, a regression floor of CRITERIA_THINC) and, in the full
-runs, with them (notes). Area / shape error at t = T: Zalesak 100 -0.38 % / 3.86 %, 200
--0.07 % / 1.42 %; single vortex 64 -1.13 % / 15.8 %, 128 -0.27 % / 2.91 %. With particles it
-gets worse (M2 alone: Zalesak 100 +2.7 % / 3.2 %, single vortex 64 +45 % / 46 %: the one-sided
-M2 only adds liquid and the conservative scheme never removes it; with conserve="enclosed"
-+0.9 % / 3.8 %, +1.9 % / 38.7 %, single vortex 128 +1.7 % / 14.3 % against THINC's 2.91 %).
-The full table and the choice of the default scheme: docs/architecture.md, "Liquid fraction
-advection".
-
-The correction is M2's volume-neutral variant ``conserve="enclosed"`` (``interface/correction.py``;
-in a case file ``numerics.particle_conservation = "enclosed"``, opt-in there):
-after M2 the volume inside phi = 1/2 is brought back to its value at seeding from the cells no
-particle supports. Shape / area error at t = T with CIP (without particles 2.09 % / -0.75 %,
-46.8 % / -22.1 %, 18.4 % / -1.2 % on Zalesak 100, single vortex 64, 128): M2 alone
-1.52 % / -0.14 %, 25.8 % / +5.0 %, 11.3 % / +6.3 %; "enclosed" 1.46 % / -0.16 %,
-27.8 % / -0.81 %, 11.1 % / -0.13 %; "enclosed" with the particles' opt-in ``gas_margin=1.5``
-(``run_case(..., gas_margin=1.5)``: escaped particles live until 1.5 dx beyond their radius,
-a deviation from docs/method.md section 3) 1.41 % / -0.13 %, 17.8 % / +0.57 %, 6.48 % / -0.02 %:
-the single-vortex target (area <= 2 %, shape error halved) is met that way, Zalesak's ratio
-(1.48) is not.
-
-The particles' redistribution adds new particles only within 0.5 dx of the surface
-(``FreeSurfaceParticles.refill_depth``; seeding fills the band's 3 dx): a refill of the whole band
-covered the bulge that CIP smears out of the single vortex's returning filament with particles
-seeded on that error, so the volume-neutral correction found it supported. With the shallow refill
-(2026-12-19; shape / area error at t = T): Zalesak 100 1.43 % / -0.13 %, 200 0.72 % / -0.03 %;
-single vortex 64 21.2 % / -1.95 %, 128 6.1 % / -0.19 % (seeds 1, 2: 6.1 %, 5.8 %), against 1.46 %,
-0.71 %, 27.8 %, 11.1 % with the refill of the whole band: the single vortex's target ratio of 2 is
-met (2.2 at 64, 3.0 at 128), Zalesak's is not (1.47, 1.28). The table by refill depth is in
-``interface/particles.py``.
-
-What limits Zalesak (100 x 100, the error split by region; 2026-12-19): the slot's closed end.
-CIP rounds its two inner corners into a chamfer about 1.5 cells on a side in every step, with or
-without particles (0.54 % of the area in spurious liquid there, against 0.06 % in the initial phi,
-the measure's floor being 0.6 % in all); one-sided particles only mark liquid, so nothing takes that
-liquid out while the enclosed volume stays below its target (the liquid lost at the slot's mouth
-and around the rim keeps it there). Tried, scratch prototypes: particles' radii never grown at
-redistribution and no new particle outside the kept ones' spheres (the chamfer is then free of
-particles, 1.44 %); with that, trimming cells more than 0.7 / 0.6 / 0.5 dx beyond the spheres'
-envelope (1.30 % / 2.01 % / 4.5 %: the random particles' envelope lies up to ~0.5 dx inside the
-true surface everywhere, so the trim eats real liquid below 0.7 dx); ESCAPE -0.25 / -0.5 with
-that (1.43 % / 1.40 %). Tried 2026-12-19 (scratch prototypes, shape error at t = T): M2's ``"added"``
-variant 1.46 %; 16 particles per cell 1.41 %; new particles pulled to 0.5 dx under the surface
-(Enright's attraction, so their spheres touch it; 2.05 %: they escape too late for M2 to act);
-trimming beyond the envelope only where the grid's surface is concave (curvature from phi or from
-the distance, 0.2-1 / dx; the trim then eats into the rim and runs away: 1.5-97 % area lost). THINC
-with ``"added"`` (the shallow refill) reaches the ratio on Zalesak 100: 1.93 / 1.65 / 1.93 %
-(seeds 0 / 1 / 2) against THINC alone 3.86 %, ratio 2.0 / 2.3 / 2.0 (200: 0.75 % against 1.42 %,
-1.9), but stays above CIP with particles (1.43 %), and on the single vortex 128 it gives 17.0 %
-(area +7.2 %) against THINC alone 2.91 %: no single scheme meets both problems' ratio. The CFL
-number does not set the ratio either: 0.5 / 0.125 instead of 0.25 give 1.75 / 2.14 % without and
-1.29 / 1.51 % with particles (ratios 1.36 / 1.42). Nor does a monotone CIP: the rational CIP of Xiao,
-Yabe & Ito (1996) in place of the cubic (scratch worktree, 2026-12-20) smears the disk, 4.25 % without
-and 3.40 % with particles (ratio 1.25; 200 x 200: 2.20 / 1.33 %).
-
-The shape error split into spurious liquid (excess) and missing liquid (deficit), Zalesak 100 at
-t = T (2026-12-20, fractions of the exact area; the slot region |x - 0.5| < 0.05 m, 0.55 < y < 0.87
-m in brackets): initial phi 0.36 % (0.09 %) / 0.24 % (0.11 %); CIP alone 0.71 % (0.56 %) / 1.38 %
-(0.71 %); with particles 0.69 % (0.54 %) / 0.74 % (0.26 %). The particles take away half the deficit
-and none of the excess, as one-sided particles must. The ratio 2 needs 1.05 %, so with the excess
-left as it is the deficit would have to fall to 0.36 %, near the initial 0.24 %; without any excess
-at all the ratio would be the deficits' 1.38 / 0.74 = 1.86. What is left of it outside the slot,
-0.48 % against 0.13 % initially, is the rim's 0.5 contour lying on average 0.02 dx inside the circle
-(CIP's diffusion shrinks a convex shape), five times less than the smallest particle radius (0.1
-dx); the particles only act once their centre is outside the grid surface. Holding the enclosed
-volume from below as well (its shortfall added on the cells within 1 dx of the surface, in
-proportion to phi (1 - phi); scratch prototype): 1.58 % after M2 alone; after ``"enclosed"`` the
-addition and the removal from the unsupported cells work against each other (2.3 % with a tenth of
-the shortfall a step, 97 % with all).
-
-What limited the gain before the volume-neutral variant: the particles are one-sided, so M2 can
-only add liquid. Where CIP puts liquid in the gas (the rounded inner corners of the slot, the
-bulge the single vortex brings back from its smeared filament) no particle can take it away; and
-particles in a filament thinner than a cell, that the grid has lost, are deleted as "in the gas by
-more than their radius", so the returning shape comes from particles re-seeded on the CIP surface.
+Measured studies: docs/notes/zalesak-and-particles.md (the variants, what limits Zalesak) and
+docs/notes/liquid-fraction-schemes.md (CIP against THINC/WLIC).
 """
 from __future__ import annotations
 

@@ -17,10 +17,8 @@
   THINC/WLIC and CIP with the free-surface particles held to the 5 %, CIP alone reported;
   quick: 32^3 with T = 1 s (a milder deformation; the same flow), THINC/WLIC, held to a
   regression floor (4.8 cells per radius is too coarse for 5 %) and to sum(phi) conserved to
-  1e-12. Measured 2026-12-18 at 64^3, T = 3 s (volume / shape error): THINC/WLIC -2.8 % /
-  23.6 %; CIP + particles -4.7 % / 10.4 % (sum(phi) +28 %: the volume-neutral M2 holds the
-  volume inside phi = 1/2, the smeared tails grow); CIP alone -18.7 % / 22.3 %. With the particles'
-  shallow refill (2026-12-19, ``interface/particles.py``): CIP + particles -4.44 % / 10.2 %.
+  1e-12. With particles sum(phi) grows: the volume-neutral M2 holds the volume inside
+  phi = 1/2, and CIP's smeared tails grow. Measured studies: docs/notes/liquid-fraction-schemes.md.
 * **dam-break-3d**: the built-in 2D dam break (Martin & Moyce column, ``verification/
   dam_break.py``) extruded over a few cells in y (z up) between free-slip walls, a coarse 3D run of
   the whole fluid step (3D multigrid, 3D sweeps, 3D probes). The flow stays 2D, so the front
