@@ -44,10 +44,9 @@ loop_index = numba.uint64
 SERIAL_BELOW_CELLS = 250_000
 #: Coupled runs whose bodies hold fewer SPH particles than this in all run the solid's sub-steps on one
 #: thread too (unless ``numerics.threads`` says otherwise): each sub-step is five short parallel loops,
-#: and waking the second thread for each costs more than it takes over. Measured on 2 vCPUs (AMD EPYC,
-#: KVM) on 2026-12-19 (runs alternated): cylinder-entry to 0.01 s, quick preset (707 particles), solid phase
-#: 10.2-10.6 s on one thread against 15.2-17.6 s on two; paper preset to 5 ms (1,809 particles)
-#: 23.6-24.5 s against 28.2-28.5 s.
+#: and waking the second thread for each costs more than it takes over: on 2 vCPUs both cylinder-entry
+#: presets' rings (707 and 1,809 particles) ran their solid phase faster on one thread (benchmarks/README.md,
+#: "the SPH solid's kernels inlined, small bodies on one thread").
 SERIAL_BELOW_PARTICLES = 2_000
 
 
@@ -71,9 +70,8 @@ def plane_kernel(fn):
 def particle_kernel(fn):
     """Compile a per-particle (per-cell) body that is inlined into its loop driver."""
     # Numba IR inlining, as plane_kernel: called out of line, the SPH solid's per-particle bodies
-    # (15-20 array arguments) ran several times slower than inlined (measured on 2026-12-19: the stress
-    # update of 1,800 particles 484-596 us a call against 77-109 us; a whole sub-step 0.72-0.79 of its
-    # time; benchmarks/README.md)
+    # (15-20 array arguments) ran several times slower than inlined (the stress update of 1,800 particles
+    # about six times; benchmarks/README.md)
     return plane_kernel(fn)
 
 

@@ -27,16 +27,11 @@
   pressure dipole across the wall (measured: +-430 Pa inside cylinder-entry's PVC ring ringing in
   air, +-20 Pa in the air around it), and M12 of it is an internal force on top of the SPH
   stress: an anti-stiffness of 13 % of the n = 2 restoring force, so that the ring rang 5.6 % low
-  in air. Measured 2026-12-18 (n = 2 frequency), grid pressure / fluid fit with h = 2, cut = 0.5:
-  PVC ring in air (R/h = 4.5, wall 2.5 cells) 0.944 / 0.988 of in vacuo (target 0.9987 +- 2 %);
-  ring in water, wet over dry against potential flow, quick (R/h = 5, wall 3 cells) 0.4579 /
-  0.4335 against 0.4472, full (R/h = 10, wall 3 cells) 0.3389 / 0.4632 against 0.3333: on the
-  thin ring the fit carries only about half the added mass, so it is not the default. Tried:
-  cut = 0.1 (cells further out) 0.997 in air but 0.4087 and 0.7866 in water; h = 1.5, 0.957 in
-  air; only the cells on the particle's own side of the wall (by grad phi_3), 0.974 in air and
-  0.4076 in water (quick). A rigid body's motion takes only the resultant, which the interpolated
-  grid pressure gives exactly (Gauss; verification buoyancy): rigid and prescribed bodies keep it
-  (with the fit at cut = 0.1, a floating box settled 9 % too deep).
+  in air. The fit cures that in air, but on a thin ring in water it carries only about half the
+  added mass, so it is not the default. A rigid body's motion takes only the resultant, which the
+  interpolated grid pressure gives exactly (Gauss; verification buoyancy): rigid and prescribed
+  bodies keep it.
+  Measured studies (the rings in air and water, the fit's h and cut): docs/notes/ring-coupling.md.
 
 Particles are scattered serially (each one touches the (4h/dx + 1)^d grid points of its
 support): the cost is proportional to the number of solid particles, a few per mille of

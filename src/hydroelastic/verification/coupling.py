@@ -13,108 +13,23 @@
 - ``elastic-ring-wet``: the free elastic ring in its n = 2 mode, submerged (water inside and
   outside): its frequency over the in-vacuo one against the potential-flow added-mass ratio.
 
-Measured (2026-12-14): buoyancy 2D 1.003, 3D 1.006 (full); floating box 2D +0.4 %, 3D -1.3 %.
+Cylinder slamming, what the metrics hold and why. Campbell & Weynberg's curve is a fit to
+experiments; 2D theory, the modified Logvinovich model (Korobkin 2004;
+``coupling_setup.mlm_slamming_coefficient``: Wagner's wetted width, the full Bernoulli pressure), lies
+22-37 % above it at s/R = 0.1-0.25, so a 2D solver that reproduced the theory would miss the issue's
+25 % band there. The run is therefore also held to the model, over 0.1 <= s/R <= 0.25
+(``*_mlm_max_deviation``; the model holds until Wagner's contact point nears the equator at s/R =
+0.36), and its added mass, the integral of C_s over s/R (von Karman: F = V^2 dm_a/ds at constant
+speed), to the model's at s/R = 0.3 (``*_added_mass_mlm_deviation``, ADDED_MASS_TOLERANCE). The
+binned C_s stays above Campbell & Weynberg beyond s/R = 0.25: the computed bottom pressure does not
+fall as the flow nears separation.
 
-Cylinder slamming (2026-12-17, bodies starting in their own potential flow, ``Model.initial_body_flow``):
-binned C_s at R/dx = 10 is 2.17 / 2.49 / 1.83 at s/R = 0.15 / 0.25 / 0.35 against Campbell &
-Weynberg's 2.17 / 1.59 / 1.29 (largest deviation 56 %); at R/dx = 20, 2.97 / 3.05 / 2.09 / 2.16 /
-2.29 / 1.65 at s/R = 0.13 ... 0.38 (+27 ... +71 %) -- outside the 25 % target. The excess does not
-come from the set-up or the force evaluation: it stays within 5 % when the cylinder's density goes
-from 300 to 1700 kg/m^3 (s/R >= 0.2), the step from CFL 0.25 to 0.1, without the repeated M4 after
-the solid step, in a tank twice as wide and deep (-3 %), and M12 equals the integral of the grid
-pressure on the circle r = R within 1 % (single cell-wide bins move more: the set-up study of
-2026-12-20 below). Before that start, a force pulse (C_s 5 at 1000 kg/m^3)
-came before any contact, from the grid mass of the body's own smeared footprint.
+Wet ring: both versions run with the elastic predictor (``numerics.elastic_predictor``: the ring
+enters M4 with the velocity its own stresses give it over the step); without it the grid lags the
+wall's elastic motion and under-counts the water's added mass.
 
-2D theory beside the empirical curve (2026-12-18): the modified Logvinovich model (Korobkin 2004;
-``coupling_setup.mlm_slamming_coefficient``: Wagner's wetted width, the full Bernoulli pressure)
-gives 3.53 / 2.96 / 2.45 / 1.95 at s/R = 0.1 / 0.15 / 0.2 / 0.25: 1.32 / 1.37 / 1.34 / 1.22 times
-Campbell & Weynberg (a fit to experiments), so a 2D solver that reproduced the theory would miss
-the issue's 25 % band at s/R = 0.1-0.2. It holds until Wagner's contact point nears the equator
-(s/R = 0.36), so the metric ``*_mlm_max_deviation`` takes 0.1 <= s/R <= 0.25: R/dx = 20 is within
--8 / +13 / -5 % of it at s/R = 0.125 / 0.175 / 0.225, R/dx = 10 -27 / +28 % at 0.15 / 0.25. The
-computed pressure has the theory's wetted width but a flatter, higher centre (at s/R = 0.3 the
-bottom pressure is 1.9 rho V^2 against the model's 0.5): the force does not fall as the flow
-nears separation, the excess beyond s/R = 0.25.
-
-Gas model and resolution (2026-12-18, later): with the gas incompressible the binned C_s is
-2.48 / 2.30 / 1.87 (R/dx = 10) and 2.82 / 2.49 / 2.38 / 2.10 / 1.98 / 1.85 at s/R = 0.13 ... 0.38
-(R/dx = 20, +19 ... +50 %), a smooth curve; the compressible runs carry a slow oscillation instead
-(R/dx = 20: about 400 Hz, +-0.5 in C_s), from a film of gas about half a cell thick between the
-body and the water: the liquid's profile, carried with the body from first contact, ends half a
-cell outside the kernel-smoothed phi_3, and phi_1 = 1 - phi_2 - phi_3 leaves gas there (25 % of
-the wetted rim cells on average), which the C-CUP term makes a spring. Taking that gas out of the
-compressibility term (prototype) gives the incompressible curve. R/dx = 40 (incompressible) does
-not come closer: 2.84 / 2.30 / 3.01 / 2.59 / 2.54 / 2.00 / 1.45 at s/R = 0.14 / 0.19 / 0.24 / 0.29
-/ 0.34 / 0.36 / 0.39 (+21 ... +99 % over the cell-wide bins), with pulses as the overturning jets
-trap air at the contact line.
-
-The full version runs R/dx = 20 and 40, each with the gas compressible and incompressible
-(2026-12-19; the binned numbers: docs/verification.md). What the R/dx = 40 pulses are (phi and the
-surface pressure at s/R = 0.2 ... 0.32, scratch run): the jet leaves the contact line, curls
-outwards and falls back onto the flat surface beside the body, trapping air; the pressure on the
-body is a flat-topped 1.8-2.1 rho V^2 over +-50-60 degrees (Wagner's linear bottom pressure
-rho V^2 sqrt(R / s) is 2.2-1.8 there), and the force drops to C_s 1.6 when a pocket closes
-(s/R 0.29) and is back to 3.0 at 0.32. The air's inertia does not set the excess: R/dx = 20 with
-the (incompressible) gas at 0.12 and 0.012 kg/m^3 instead of 1.2 gives +20 ... +71 % and +14 ...
-+47 % against +19 ... +50 %. Nor does where the load reads the pressure: M12 on the fluid-side pressure fit
-(``grid_transfer.fluid_pressure_at_points``, cells less than half solid, instead of the grid
-pressure inside the footprint) gives +16 ... +51 % at R/dx = 20 (incompressible).
-
-The momentum the body gives the water (2026-12-20): at constant speed F = d(m_a V)/dt = V^2 dm_a/ds
-(von Karman), so the integral of C_s over s/R is the added mass m_a / (rho R^2)
-(``coupling_setup.added_mass_of_series``, from the first sample, the gas cushion included). All
-four full runs put it on one curve: 0.39-0.41 / 0.67-0.70 / 0.89-0.97 at s/R = 0.1 / 0.2 / 0.3,
-against the modified Logvinovich model's 0.438 / 0.735 / 0.928 (-10 ... +5 %: the early wetting
-lags, the total catches up) and Campbell & Weynberg's integral 0.363 / 0.583 / 0.743, which stays
-16-20 % below the 2D theory all the way (0.823 against 0.982 at s/R = 0.36; 1.41 at s/R = 1,
-against the half-submerged circle's pi / 2). So the runs reproduce the 2D added mass; what puts
-C_s outside the 25 % band is when it grows: later than in the theory (below it at s/R < 0.2,
-above it beyond), on top of the experiment's smaller total. Metric
-``*_added_mass_mlm_deviation``: s/R = 0.3, 10 %. Where the late excess shows (R/dx = 20,
-incompressible, s/R = 0.3-0.4): at constant speed the bottom pressure is rho V^2 (L' + 1/2), L'
-the rate at which the bottom's potential -V L grows with s; the model's 0.49 rho V^2 at s/R = 0.3
-is L' = 0 (the added mass has nearly stopped growing), the run's 1.5 rho V^2 is L' = 1. The water
-there reaches only 53-60 degrees from the bottom (phi >= 1/2 one cell off the surface; the load
-ends at 61-70 degrees; Wagner: 72 degrees at s/R = 0.3, the equator at 0.36) and piles up in a
-broad bump beside the body instead of running up it in a jet thinner than a cell. Tried on that
-(scratch prototypes, R/dx = 20, binned deviation from Campbell & Weynberg over 0.1 <= s/R <= 0.4):
-the rim cells of the footprint (phi_3 > 0.01) given the liquid fraction of the fluid just outside
-them, so no gas film rides under the body: +15 ... +36 %, but the body then meets the water a cell
-early (C_s 4.95 at s/R = -0.05), which shifts the curve rather than changing it; the same from
-phi_3 > 0.3 / 0.5: +22 ... +75 % / +20 ... +48 %. The liquid fraction taking the volume that
-compressing gas gives up in mixed cells (phi_2 (1 - dt div u)): the compressible curve unchanged.
-
-The early peak and the gas (2026-12-20, R/dx = 20, largest C_s at s/R <= 0.1): incompressible gas
-3.08 (1.2 kg/m^3) and 3.20 (0.012 kg/m^3), compressible 4.21 and 4.88 (R/dx = 10: 3.57 and 1.75,
-R/dx = 40 at 0.012: 6.61). The issue expects the air cushion to lower the first peak; here the two
-gas models differ by what happens in the cells where the body's footprint meets the surface, a cell
-before the geometric contact: incompressible gas passes the body's push on to the water there
-whatever its density (C_s 2.2 at s/R = -0.03 with either density), compressible gas takes it up in
-those cells' gas fraction, and the lighter the gas, the longer (C_s 0.87 with air, 0.01 with the
-light gas at s/R = -0.03; the light gas's peak comes at s/R = 0.1, not at contact). Air against a
-gas a hundred times lighter lowers the compressible peak by 14 % at R/dx = 20, but that is a
-cell-scale effect, not a resolved cushion.
-
-Set-up sensitivity (2026-12-20, ``validation/slamming_study.py``: R/dx = 20, incompressible gas, C_s
-in cell-wide bins at s/R = 0.28 / 0.33, where Campbell & Weynberg gives 1.50 / 1.35): the tank
-(``SLAM_TANK``, now 24 R wide and 12 R deep, 2.02 / 1.87) took 3-5 % off the late force against the
-12 R x 6 R tank used until then (2.09 / 1.97; 48 R x 12 R 2.01 / 1.86). The time step and the body's
-density, which its footprint carries on the grid, move single bins by up to 20 % either way, but at
-s/R = 0.28 every variant stays 29-51 % above Campbell & Weynberg: CFL 0.1 2.15 / 1.86; 300 kg/m^3
-instead of 1000 1.93 / 1.68 (CFL 0.1: 2.17 / 2.24); 3000 kg/m^3 2.27 / 2.20 (CFL 0.1: 2.16 / 1.79).
-Free slip at R/dx = 40 (``numerics.body_slip``) is no way out either: C_s 5.0 / 6.0 / 5.8 / 5.2 at
-s/R = 0.1 / 0.15 / 0.2 / 0.25, far above the 2D theory. The full version in the wider tank (38 min
-on 2 cores): the largest deviation from Campbell & Weynberg is 0.67 / 0.42 at R/dx = 20
-(compressible / incompressible gas; 0.70 / 0.50 in the old tank) and 1.59 / 0.97 at R/dx = 40
-(1.47 / 0.99): at R/dx = 40 the pulses of the air that the outward-curling jets trap set it, not the
-tank. ``validation/slamming_study.py`` runs the set-up variants above.
-
-Wet ring: the quick thick ring (h = R/5) +2.4 %, the full thin ring (h = R/10): see the notes of
-``elastic-ring-wet``; both with the elastic predictor (``numerics.elastic_predictor``: the ring
-enters M4 with the velocity its own stresses give it over the step). Without it, +6.6 % and +17 %:
-the grid lagged the wall's elastic motion and under-counted the water's added mass (89 % and 70 %
-of it).
+Measured studies: docs/notes/cylinder-slamming.md (the slamming runs, the gas, the set-up) and
+docs/notes/ring-coupling.md (the rings in air and water).
 """
 from __future__ import annotations
 
@@ -312,9 +227,8 @@ def floating_box(quick: bool) -> VerificationResult:
 SLAM_SPEED = 2.8      # m/s
 SLAM_DIAMETER = 0.1   # m
 #: (m) water depth, tank width and height: 12 R deep, 24 R wide, the cylinder's top 0.05 m - dx below the
-#: open top. The side walls still add to the force at 12 R (R/dx = 20, incompressible gas, C_s in
-#: cell-wide bins at s/R = 0.33 for width x depth, validation/slamming_study.py, 2026-12-20): 6 R x 3 R
-#: 2.43, 12 R x 6 R 1.97 (the tank until then), 24 R x 6 R 1.90, 24 R x 12 R 1.87, 48 R x 12 R 1.86
+#: open top. The side walls still add to the late force at 12 R; twice as wide changes it by under 1 %
+#: (the tank study: docs/notes/cylinder-slamming.md)
 SLAM_TANK = (0.6, 1.2, 0.75)
 
 
@@ -380,9 +294,8 @@ def slam(cells_per_radius: int, compressible: bool = True, s_end: float = 0.5,
 
 #: the added mass (the integral of C_s) against 2D theory: reported at ADDED_MASS_AT, held to
 #: ADDED_MASS_TOLERANCE at the last of them (s/R = 0.3, Wagner's contact at 72 degrees, near the end
-#: of the model's range). A regression bound chosen after the 2026-12-20 runs, which come within
-#: 1.5-4.6 % there (3.0-5.4 % in the wider tank, SLAM_TANK); at s/R = 0.1 and 0.2 they lag the
-#: model by 4-10 % (the early wetting).
+#: of the model's range). A regression bound a little outside the measured runs
+#: (docs/notes/cylinder-slamming.md); at s/R = 0.1 and 0.2 they lag the model (the early wetting).
 ADDED_MASS_AT = (0.1, 0.2, 0.3)
 ADDED_MASS_TOLERANCE = 0.10
 
@@ -692,15 +605,10 @@ def ring_in_air(quick: bool) -> VerificationResult:
     6 mm grid, compressible air with ``numerics.body_gas_compressible = false``, the fluid stepping
     32 times per period (the preset's 5e-5 s is 34 per period of 594 Hz).
 
-    Measured 2026-12-18 (``validation/ring_coupling_study.py``, and the quick version): in vacuo
-    594.4 Hz keeping 0.979 over four periods. With M12 on the interpolated grid pressure
-    (``numerics.fsi_pressure = "grid"``) every variant rang 5.5-5.6 % low (559-563 Hz, on the 3 mm
-    grid too, and with the gas density cut 120-fold): the projection's constraint inside the
-    footprint, a pressure dipole across the wall, is an anti-stiffness (``coupling/grid_transfer.py``);
-    compressible footprint gas also damped the ring to 0.225 at 8 steps per period. With M12 on
-    the fluid's pressure (cylinder-entry's setting since 2026-12-18) see the notes of the run and
-    docs/verification.md (``fsi_pressure = "fluid"``, as cylinder-entry sets it); see also
-    docs/cases/cylinder-entry.md, "The ring's own ringing".
+    With M12 on the interpolated grid pressure (``numerics.fsi_pressure = "grid"``) the ring rings low:
+    the projection's constraint inside the footprint, a pressure dipole across the wall, is an
+    anti-stiffness (``coupling/grid_transfer.py``); cylinder-entry sets ``fsi_pressure = "fluid"``.
+    Measured studies: docs/notes/ring-coupling.md.
     """
     result = VerificationResult("ring-in-air")
     radius, thickness, _, _, rho, _ = PVC_RING

@@ -27,16 +27,10 @@ bounds; on the finest grid also its deviation from the modified Logvinovich mode
 that the cylinder problem applies to its 2D-theory comparison. Quick: 30 degrees at B / dx = 20;
 full: 20, 30 and 45 degrees at B / dx = 20 and 40.
 
-Why this problem (2026-12-20): the cylinder's target (issue 5) is Campbell & Weynberg's fit to
-experiments, and 2D theory lies 22-37 % above it at s/R = 0.1-0.25. The wedge has no empirical curve
-in between: it shows whether the solver reproduces 2D slamming theory on its own. Measured (the full
-version, 287 s on 2 cores; B / dx = 20 / 40): 20 degrees 51.1 / 48.7 (+19 / +13 % against the
-model), 30 degrees 16.1 / 15.7 (+7 / +4 %), 45 degrees 3.84 / 3.66 (-9 / -13 %). At 20 and 30
-degrees the force comes down towards the model as the grid is refined, as the cylinder's does
-(R/dx = 40 is within 4 % of the model at s/R = 0.11); at 45 degrees, where a small-deadrise theory
-holds least, it lies below it, and the contact line's passage from cell to cell shows as a ripple of
-+-15 % (about two cells of c a period). A run at B / dx = 80 (20 degrees, 960 x 600 cells) did not
-finish in 36 minutes.
+Why this problem: the cylinder's target (issue 5) is Campbell & Weynberg's fit to experiments, and
+2D theory lies 22-37 % above it at s/R = 0.1-0.25. The wedge has no empirical curve in between: it
+shows whether the solver reproduces 2D slamming theory on its own. Measured studies (the full
+version by deadrise angle and grid): docs/notes/wedge-slamming.md.
 """
 from __future__ import annotations
 
