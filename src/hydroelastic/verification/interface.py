@@ -17,8 +17,8 @@ exactly zero), at t, t + dt/2 and t + dt. Each step (CFL 0.25 on the fastest fac
 mid-step velocity averaged to the centres as ``Model.advect`` does; the particles' RK4 step
 (M6) through the three fields; the correction M2; every ``REDISTRIBUTE_EVERY`` steps the
 redistribution. Initial phi: clamp(1/2 + d/dx, 0, 1) of the exact signed distance (the cell
-fraction of a grid-aligned plane; without particles, cell volume fractions give a shape error
-of 2.11 % against 2.09 % on Zalesak 100).
+fraction of a grid-aligned plane; it does as well as cell volume fractions:
+docs/notes/zalesak-and-particles.md).
 
 Metrics at t = T against the exact shape, sampled on SUB x SUB points per cell with phi
 interpolated bilinearly: area inside phi >= 1/2 and the area of the symmetric difference
