@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Pressure-solve benchmark (METHOD.md M5): MGPCG against the PyAMG peer baseline at 1000:1.
+"""Pressure-solve benchmark (docs/method.md M5): MGPCG against the PyAMG peer baseline at 1000:1.
 
 The problem is the dam-break-like tank: water (1000 kg/m^3) fills the bottom 40 % of a closed
 0.4 m x 0.3 m box (0.3 m cube in 3D) under air (1 kg/m^3), with a few water drops in the air.

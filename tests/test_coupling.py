@@ -361,7 +361,7 @@ def test_coupled_cylinder_restart_is_bitwise_identical(tmp_path):
 
 
 def test_cylinder_entry_runs_through_the_cli_decelerates_and_rings(tmp_path):
-    # METHOD.md section 8 through `hydroelastic run`, shortened to 15 ms on the quick preset's grid
+    # docs/method.md section 8 through `hydroelastic run`, shortened to 15 ms on the quick preset's grid
     from hydroelastic.cli import main
     from hydroelastic.io.series import read_series
     import json
@@ -441,7 +441,7 @@ def test_fsi_pressure_is_a_case_key_that_reaches_the_model_and_a_bad_value_is_re
     from hydroelastic.grid.boundary import BoundaryConditions
     from hydroelastic.model import Model, Numerics
     from hydroelastic.verification.coupling_setup import AIR, WATER
-    assert Numerics().fsi_pressure == "grid"                # the library default: METHOD.md step 6
+    assert Numerics().fsi_pressure == "grid"                # the library default: docs/method.md step 6
     assert build_model(load_case("cylinder-entry")).numerics.fsi_pressure == "fluid"
     grid_case = load_case("cylinder-entry", ["numerics.fsi_pressure=\"grid\""])
     assert build_model(grid_case).numerics.fsi_pressure == "grid"
@@ -597,7 +597,7 @@ loads = [{ lower = [0.435, 0.0], upper = [0.44, 1.0], force = [0.0, -0.2] }]""")
 
 
 def test_a_rigid_body_towed_in_x_falls_freely_in_y(tmp_path):
-    # dofs: x prescribed at 0.5 m/s (towed), y free under gravity, angle fixed (METHOD.md section 5)
+    # dofs: x prescribed at 0.5 m/s (towed), y free under gravity, angle fixed (docs/method.md section 5)
     from hydroelastic.config.loader import loads_case
     from hydroelastic.io.series import read_series
     case = loads_case(SOLID_ONLY, overrides=['bodies.0.dofs={ x = { velocity = 0.5 }, angle = "fixed" }',

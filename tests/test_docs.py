@@ -75,8 +75,8 @@ def test_getting_started_quotes_the_readme_quick_start():
 # ------------------------------------------------------------------ citations of docs/method.md in src/
 METHOD = DOCS / "method.md"
 SRC = ROOT / "src"
-#: a citation of the method page (the code's older name for it, METHOD.md, still stands in a few schema strings)
-_CITATION = re.compile(r"(?:docs/method\.md|METHOD\.md)(?:'s)?(?P<tail>[^)\]\"]{0,120})")
+#: a citation of the method page
+_CITATION = re.compile(r"docs/method\.md(?:'s)?(?P<tail>[^)\]\"]{0,120})")
 #: "section 2", "sections 4 and 5", "steps 2, 4, 6-8", "step 9's K"
 _NUMBERED = re.compile(r"\b(?P<kind>sections?|steps?)\s+(?P<numbers>\d+(?:\s*(?:,|-|–|and)\s*\d+)*)")
 _LABEL = re.compile(r"\bM(\d+)\b")
@@ -147,6 +147,8 @@ def test_method_citations_in_src_exist():
     assert sum(len(_CITATION.findall(text)) for _, text in texts) > 50
     problems = citation_problems(texts)
     assert not problems, "\n".join(problems)
+    # one name for the method page: the specification's own file name is not the repository's
+    assert not [name for name, text in texts if "METHOD.md" in text]
 
 
 def test_method_citation_check_catches_a_bad_citation():

@@ -1,4 +1,4 @@
-"""Free-surface particles (METHOD.md section 3, M6), the correction of phi (M2), and the conservative THINC/WLIC
+"""Free-surface particles (docs/method.md section 3, M6), the correction of phi (M2), and the conservative THINC/WLIC
 advection of phi (fluid/thinc.py): properties and verification."""
 import numpy as np
 import pytest
@@ -84,7 +84,7 @@ def test_seeding_is_reproducible_from_the_seed():
 def test_redistribution_deletes_gas_side_and_refills(dimension, n, refill_depth):
     """After the surface moves in by 1.3 dx (particles stay), redistribution must delete those beyond their radius
     in the gas, keep no particle deeper in the gas than its radius, and refill the new band down to refill_depth
-    (METHOD.md's whole band at 3; the default 0.5 dx: new particles only as close to the surface as r_max)."""
+    (docs/method.md's whole band at 3; the default 0.5 dx: new particles only as close to the surface as r_max)."""
     grid = _grid(n, dimension)
     big = 0.3 if dimension == 3 else RADIUS
     fp = FreeSurfaceParticles.seed(grid, _ball_phi(grid, big), seed=1, refill_depth=refill_depth)
@@ -95,7 +95,7 @@ def test_redistribution_deletes_gas_side_and_refills(dimension, n, refill_depth)
     report = fp.redistribute(shrunk)
     assert report.deleted_gas == in_gas
     d = fp.distance_band(shrunk).at(grid, fp.positions)
-    assert np.all(d >= -fp.radius)  # none on the gas side by more than its radius (METHOD.md section 3)
+    assert np.all(d >= -fp.radius)  # none on the gas side by more than its radius (docs/method.md section 3)
     assert np.all(d <= fp.band * grid.dx + 1e-12)
     new = slice(fp.count - report.added, fp.count)
     assert report.added > 0 and np.all(d[new] >= fp.radius_min - 1e-12)  # new ones never on the gas side

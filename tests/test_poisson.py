@@ -1,4 +1,4 @@
-"""Pressure Poisson solvers (METHOD.md M5): residuals, agreement, order, iteration bounds, API contract.
+"""Pressure Poisson solvers (docs/method.md M5): residuals, agreement, order, iteration bounds, API contract.
 
 M5 is discretised as the SPD (semi-)definite system A p = b with
 

@@ -1,4 +1,4 @@
-"""Rigid motion (METHOD.md section 5): quaternions, mass properties, Newton–Euler with DOF constraints,
+"""Rigid motion (docs/method.md section 5): quaternions, mass properties, Newton–Euler with DOF constraints,
 rigid-part extraction, and the quick rigid verification problems.
 
 Tolerances are round-off bounds (a few eps on O(1) numbers, or steps x eps where round-off

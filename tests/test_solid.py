@@ -1,4 +1,4 @@
-"""The SPH solid (METHOD.md section 4, M7-M11): kernel, neighbours, conservation, strain, plasticity, verification."""
+"""The SPH solid (docs/method.md section 4, M7-M11): kernel, neighbours, conservation, strain, plasticity, verification."""
 from __future__ import annotations
 
 import math

@@ -267,14 +267,14 @@ class NumericsSpec(SpecModel):
                                                  "\"cip\" (M3, clipped to [0, 1]) or \"thinc\" (THINC/WLIC, "
                                                  "conservative flux form, fluid/thinc.py)")
     free_surface_particles: bool = spec_field(False, unit="", doc="one-sided free-surface particles repair the "
-                                          "liquid fraction (METHOD.md section 3, M2, M6)")
+                                          "liquid fraction (docs/method.md section 3, M2, M6)")
     particles_per_cell: int | None = spec_field(None, unit="1", doc="target particles per band cell; default 4 in "
                                             "2D, 8 in 3D", ge=1, le=64)
     particle_band: int = spec_field(3, unit="cells", doc="width of the particle band on the liquid side of "
                                 "phi = 0.5", ge=1, le=10)
     particle_refill_depth: float = spec_field(0.5, unit="dx", doc="a redistribution adds particles only this close to "
                                           "the surface (seeding fills the whole band): 0.5 (r_max) by default, "
-                                          "particle_band for METHOD.md's refill of the whole band "
+                                          "particle_band for docs/method.md's refill of the whole band "
                                           "(interface/particles.py has the measurements)", gt=0.1, le=10)
     redistribute_every: int = spec_field(10, unit="steps", doc="steps between particle redistributions", ge=1,
                                      le=100_000)
@@ -284,7 +284,7 @@ class NumericsSpec(SpecModel):
         "interface/correction.py; closed domains only: no inflow or outflow); \"added\": what M2 added in a step "
         "is taken back from the cells no particle supports (the rest off the interface cells, in proportion "
         "to phi (1 - phi)), so sum(phi) is unchanged by the particles (with "
-        "phi_volume_correction, a closed tank holds its liquid volume); \"none\": M2 as METHOD.md writes it, "
+        "phi_volume_correction, a closed tank holds its liquid volume); \"none\": M2 as docs/method.md writes it, "
         "which only adds liquid")
     phi_volume_correction: bool = spec_field(False, unit="", doc="after each CIP step of the liquid fraction, put "
                                          "the step's change of the liquid volume back on the interface cells, "
@@ -295,7 +295,7 @@ class NumericsSpec(SpecModel):
                              "phi_3 = 1/2 surface, so the fluid slips past them (for flows whose boundary layer "
                              "is far thinner than a cell: the no-slip blend over the smeared footprint gives a "
                              "body at constant speed a drag of about 0.6 rho R V^2 at R/dx = 10); false: M4's "
-                             "no-slip blend as METHOD.md writes it")
+                             "no-slip blend as docs/method.md writes it")
     body_gas_compressible: bool = spec_field(True, unit="", doc="false: the gas in the cells a body's smoothed "
                                          "footprint covers, and one cell around them, is incompressible in M5 "
                                          "(it is the film M1 leaves between the footprint and the liquid's "
@@ -305,13 +305,13 @@ class NumericsSpec(SpecModel):
                                          "the change their own stresses gave it over the last step, so the "
                                          "pressure solve sees where the wall is going (docs/architecture.md, "
                                          "'Coupling, elastic predictor'); false: M4 with the bodies' velocity "
-                                         "as METHOD.md writes it")
+                                         "as docs/method.md writes it")
     body_velocity_after_step: bool = spec_field(True, unit="", doc="repeat M4 after the bodies moved, so the step "
                                                 "ends with the grid moving with the bodies; false: the step "
                                                 "ends on the projected velocity")
     fsi_pressure: Literal["grid", "fluid"] = spec_field(
         "grid", unit="", doc="the pressure an elastic body's load M12 takes: \"grid\", the grid pressure "
-        "interpolated as METHOD.md step 6 writes it, which inside the body's footprint holds the projection's "
+        "interpolated as docs/method.md step 6 writes it, which inside the body's footprint holds the projection's "
         "constraint on the grid's copy of the body (cylinder-entry's PVC ring rang 5.6 % low in air with it); "
         "\"fluid\", the fluid's pressure fitted (linear least squares) from the cells of less than half solid "
         "around each particle (the ring in air then rings 1.3 % low, but a thin ring in water, R/h = 10, "
@@ -509,7 +509,7 @@ class Case(SpecModel):
     regions: list[RegionSpec] = Field(default_factory=list, description="initial phase regions, later overwrite earlier",
                                   json_schema_extra={"unit": ""})
     bodies: list[BodySpec] = Field(default_factory=list, description="solid bodies: SPH particles coupled to the "
-                               "fluid (METHOD.md sections 4, 5)", json_schema_extra={"unit": ""})
+                               "fluid (docs/method.md sections 4, 5)", json_schema_extra={"unit": ""})
     boundaries: BoundariesSpec = Field(default_factory=BoundariesSpec, description="boundary conditions per face",
                                    json_schema_extra={"unit": ""})
     numerics: NumericsSpec = Field(default_factory=NumericsSpec, description="numerical settings",
