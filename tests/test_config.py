@@ -351,3 +351,27 @@ def test_random_overrides_load_or_raise_case_error(pairs):
         loads_case(BASE, overrides=[f"{k}={v}" for k, v in pairs])
     except CaseError as exc:
         assert str(exc)
+
+
+# ----------------------------------------------------------------------------- one source for every setting
+def test_every_model_setting_has_a_case_key_with_the_same_default():
+    # config/numerics.py is the one source: a Model setting without a key could not be set from a case file,
+    # and a different default would make a Model built in Python differ from the same case run from a file
+    import dataclasses
+
+    from hydroelastic.cases.builder import DERIVED_NUMERICS, model_numerics
+    from hydroelastic.config.numerics import NumericsSpec
+    from hydroelastic.model import Numerics
+
+    spec = NumericsSpec()
+    settings = [f for f in dataclasses.fields(Numerics) if f.name not in DERIVED_NUMERICS]
+    missing = [f.name for f in settings if f.name not in NumericsSpec.model_fields]
+    assert not missing, f"Model settings without a [numerics] key: {missing}"
+    assert {f.name: f.default for f in settings} == {f.name: getattr(spec, f.name) for f in settings}
+    assert model_numerics(spec) == Numerics()
+    # and each key reaches the Model: a case's non-default value arrives unchanged
+    changed = NumericsSpec(body_slip=True, elastic_predictor=False, body_velocity_after_step=False, seed=7,
+                           poisson_rtol=1e-6, phi_scheme="thinc")
+    numerics = model_numerics(changed)
+    assert (numerics.body_slip, numerics.elastic_predictor, numerics.body_velocity_after_step, numerics.seed,
+            numerics.poisson_rtol, numerics.phi_scheme) == (True, False, False, 7, 1e-6, "thinc")

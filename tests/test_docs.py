@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from pydantic import BaseModel
 
+from hydroelastic.config import bodies, numerics, records
 from hydroelastic.config import schema as config
 from hydroelastic.config.loader import builtin_cases, load_case
 from hydroelastic.config.schema_doc import REGENERATE, case_reference_markdown
@@ -26,9 +27,10 @@ def test_case_reference_is_up_to_date():
 
 def test_case_reference_lists_every_key():
     text = case_reference_markdown()
-    models = [m for m in vars(config).values() if isinstance(m, type) and issubclass(m, BaseModel)
-              and m.__module__ == config.__name__ and not m.__name__.startswith("_")]
-    assert len(models) >= 13
+    modules = (config, numerics, records, bodies)
+    models = {m for module in modules for m in vars(module).values() if isinstance(m, type)
+              and issubclass(m, BaseModel) and m.__module__ == module.__name__ and not m.__name__.startswith("_")}
+    assert len(models) >= 21
     for model in models:
         for name in model.model_fields:
             if model is config.Case and name in ("domain", "grid", "time", "boundaries", "numerics", "output"):
@@ -42,7 +44,7 @@ def test_case_reference_lists_every_key():
         assert f'### `type = "{kind}"`' in text
     for shape in config.SHAPE_KEYS:
         assert f"| `{shape}` |" in text
-    for quantity in config.POINT_QUANTITIES + config.LINE_QUANTITIES + config.GLOBAL_QUANTITIES:
+    for quantity in records.POINT_QUANTITIES + records.LINE_QUANTITIES + records.GLOBAL_QUANTITIES:
         assert f"| `{quantity}` |" in text
 
 

@@ -130,130 +130,21 @@ def _diverged(summary: Any) -> bool:
     return isinstance(summary, dict) and (bool(summary.get("diverged")) or summary.get("status") == "diverged")
 
 
-def _why(exc: OSError) -> str:
-    """The reason of an OSError in words, without the file name."""
-    return exc.strerror or str(exc) or type(exc).__name__
-
-
-def _file_in_the_way(path: Path) -> Path | None:
-    """The nearest existing ancestor of ``path`` (or ``path`` itself) that is not a folder, if any."""
-    for candidate in [path, *path.parents]:
-        if candidate.exists() or candidate.is_symlink():
-            return None if candidate.is_dir() else candidate
-    return None
-
-
-def _checkpoint_bytes(case: Any) -> int:
-    """A rough size of one checkpoint (bytes): every state array in float64 over the cells and their halos."""
-    nx, ny, nz = case.cells
-    dim = case.domain.dimension
-    halo_cells = (nx + 6) * (ny + 6) * ((nz + 6) if dim == 3 else 1)
-    return int(halo_cells * 8 * (20 + 3 * dim + dim * dim))
-
-
-def _write_test(folder: Path) -> OSError | None:
-    """Write (4 KiB, fsync-ed) and remove a temporary file in ``folder``; the OSError if that fails."""
-    import tempfile
-
-    probe = None
-    try:
-        fd, probe = tempfile.mkstemp(prefix=".hydroelastic-write-test.", suffix=".tmp", dir=folder)
-        try:
-            os.write(fd, b"\0" * 4096)
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-    except OSError as exc:
-        return exc
-    finally:
-        if probe is not None:
-            try:
-                os.unlink(probe)
-            except OSError:
-                pass
-    return None
-
-
 def _check_output_folder(out: Path, case: Any) -> int | None:
-    """Create ``out`` and make sure a file can be written in it; None when fine, else the exit code (reported).
+    """Create ``out`` and write-test it (io.output_folder); None when fine, else the exit code (reported).
 
-    Exit code 1 for a folder that cannot be created or written (a bad --out), 5 for a full disk.
-    A warning (no stop) when the free space looks too small for the checkpoints.
+    Exit code 1 for a folder that cannot be created or written (a bad --out), 5 for a full disk;
+    a warning (no stop) when the free space looks too small for the checkpoints.
     """
-    import errno
-    import shutil
+    from hydroelastic.io.output_folder import prepare_output_folder
 
-    from hydroelastic.io.atomic import disk_problem
-
-    def full(exc: OSError) -> bool:
-        return disk_problem(exc) in ("disk full", "disk quota exceeded")
-
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        if full(exc):
-            _error(f"disk full: cannot create the output folder {out} ({_why(exc)}); free some space and try again")
-            return EXIT_DISK
-        blocker = _file_in_the_way(out)
-        if blocker is not None or exc.errno in (errno.ENOTDIR, errno.EEXIST):
-            what = f"{blocker} is a file, not a folder" if blocker is not None else _why(exc)
-            _error(f"cannot create the output folder {out}: {what}; give another --out")
-        else:
-            _error(f"cannot create the output folder {out}: {_why(exc)}; give another --out")
-        return EXIT_INPUT
-    exc = _write_test(out)
-    if exc is not None:
-        if full(exc):
-            _error(f"disk full: cannot write in the output folder {out} ({_why(exc)}); free some space and try again")
-            return EXIT_DISK
-        _error(f"cannot write in the output folder {out}: {_why(exc)}; give another --out or make it writable")
-        return EXIT_INPUT
-    try:
-        free = shutil.disk_usage(out).free
-    except OSError:
-        return None
-    need = _checkpoint_bytes(case) * (int(getattr(case.output, "checkpoint_keep", 2) or 2) + 1)
-    if free < need:
-        print(f"warning: only {free / 2**20:.0f} MiB free in {out}; the checkpoints alone need about "
-              f"{need / 2**20:.0f} MiB: the run may stop with 'disk full' (exit code 5)", file=sys.stderr)
+    problem, warning = prepare_output_folder(out, case)
+    if problem is not None:
+        _error(problem.message)
+        return EXIT_DISK if problem.disk_full else EXIT_INPUT
+    if warning is not None:
+        print(f"warning: {warning}", file=sys.stderr)
     return None
-
-
-def _report_disk_error(exc: BaseException, out: Path) -> int:
-    """One line for a run stopped by the disk (full, read-only, not writable): the file, the reason and
-    the checkpoint to resume from; exit code 5."""
-    from hydroelastic.io.atomic import disk_error, disk_problem, errno_of
-    from hydroelastic.io.checkpoint import latest_checkpoint
-
-    err, problem = disk_error(exc), disk_problem(exc)
-    target = err.filename if err is not None and err.filename else out
-    fix = ("free some space" if problem in ("disk full", "disk quota exceeded", "file too large for the file system")
-           else f"make {out} writable" if problem in ("permission denied", "read-only file system")
-           else "check the disk")
-    try:
-        last = latest_checkpoint(out)
-    except Exception:  # reading on a failing disk: do not let the report itself fail
-        last = None
-    if last is not None:
-        where = f"; the last good checkpoint is {last}{_checkpoint_when(last)}: {fix}, then resume with: " \
-                f"hydroelastic run --resume {out}"
-    else:
-        where = f"; no checkpoint was written yet: {fix} and run again"
-    reason = os.strerror(errno_of(err)) if err is not None else str(exc)  # HDF5's long text: just the errno's
-    _error(f"{problem}: the run stopped writing {target} ({reason}){where}")
-    return EXIT_DISK
-
-
-def _checkpoint_when(path: Path) -> str:
-    """' (step N, t = T s)' read from a checkpoint's attributes, '' when they cannot be read."""
-    try:
-        import h5py
-        with h5py.File(path, "r") as f:
-            step = int(f.attrs["step"])
-            t = f["model"].attrs.get("time")
-        return f" (step {step}" + (f", t = {float(t):.6g} s)" if t is not None else ")")
-    except Exception:
-        return ""
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -320,7 +211,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             return EXIT_DIVERGED
         from hydroelastic.io.atomic import disk_problem
         if disk_problem(exc):
-            return _report_disk_error(exc, out)
+            from hydroelastic.io.output_folder import disk_stop_message
+            _error(disk_stop_message(exc, out))
+            return EXIT_DISK
         if os.environ.get("HYDROELASTIC_DEBUG"):
             traceback.print_exc()
         _error(f"the run failed: {type(exc).__name__}: {exc} (set HYDROELASTIC_DEBUG=1 for the traceback)")
@@ -455,6 +348,7 @@ def _progress_printer(name: str, start: float):
 def cmd_verify(args: argparse.Namespace) -> int:
     """``hydroelastic verify``: run verification problems, print the table, write JSON and figures."""
     import hydroelastic.verification as verification
+    from hydroelastic.io.output_folder import folder_write_problem
     from hydroelastic.verification.base import PROBLEMS, VerificationResult, set_progress
 
     for module, message in getattr(verification, "IMPORT_ERRORS", {}).items():
@@ -478,14 +372,8 @@ def cmd_verify(args: argparse.Namespace) -> int:
     for folder, option in ((args.json.parent if args.json is not None else None, "--json"), (args.plots, "--plots")):
         if folder is None:
             continue
-        try:  # before the problems run, not after
-            folder.mkdir(parents=True, exist_ok=True)
-            problem = _write_test(folder)
-        except OSError as exc:
-            problem = exc
-        if problem is not None:
-            blocker = _file_in_the_way(folder)
-            why = f"{blocker} is a file, not a folder" if blocker is not None else _why(problem)
+        why = folder_write_problem(folder)  # before the problems run, not after
+        if why is not None:
             _error(f"{option}: cannot write in {folder}: {why}")
             return EXIT_INPUT
     results, errors = [], {}

@@ -10,21 +10,18 @@ one line for each.
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from .bodies import BodySpec, body_problems
 from .common import AXES, NO_VALUE, CaseProblems, SpecModel, short_float, spec_field
-from .datasets import builtin_data, load_reference
+from .datasets import load_reference
+from .numerics import NumericsSpec
+from .records import OutputSpec, ProbeSpec, ProfileSpec, ReferenceSpec
 
 
 FACES = ("x_low", "x_high", "y_low", "y_high", "z_low", "z_high")
-POINT_QUANTITIES = ("pressure", "velocity_x", "velocity_y", "velocity_z", "speed", "phi_liquid", "density")
-LINE_QUANTITIES = ("liquid_front", "liquid_height")
-GLOBAL_QUANTITIES = ("liquid_volume", "kinetic_energy", "max_speed", "max_divergence")
 SHAPE_KEYS = {"box": ("lower", "upper"), "circle": ("center", "radius"), "sphere": ("center", "radius"),
               "polygon": ("points",), "half-space": ("point", "normal")}
 GEOMETRY_KEYS = ("lower", "upper", "center", "radius", "points", "point", "normal")
@@ -243,207 +240,6 @@ class BoundariesSpec(SpecModel):
                                    json_schema_extra={"unit": ""})
     z_high: BoundarySpec | None = Field(None, description="the high z face (3D only); default free-slip wall",
                                     json_schema_extra={"unit": ""})
-
-
-class NumericsSpec(SpecModel):
-    """Numerical choices, apart from the physics."""
-
-    advection: Literal["cip"] = spec_field("cip", unit="", doc="advection scheme (M3)")
-    poisson: Literal["mgpcg", "pyamg"] = spec_field("mgpcg", unit="", doc="pressure Poisson solver (M5)")
-    poisson_rtol: float = spec_field(1e-8, unit="1", doc="relative residual tolerance of the Poisson solve", gt=0, lt=1)
-    poisson_maxiter: int = spec_field(200, unit="1", doc="iteration limit of the Poisson solve", ge=1, le=100_000)
-    divergence_tolerance: float = spec_field(1e-8, unit="1", doc="max |div u| after the projection, as a fraction "
-                                         "of U/dx, where all phases are incompressible (the solve is tightened "
-                                         "until it holds)", gt=0, lt=1)
-    les: bool = spec_field(True, unit="", doc="Smagorinsky LES sub-grid viscosity")
-    smagorinsky: float = spec_field(0.15, unit="1", doc="Smagorinsky constant C_s", ge=0, le=0.5)
-    compressible_gas: bool = spec_field(True, unit="", doc="use the gas sound speed in M5 when one is given")
-    threads: int | None = spec_field(None, unit="1", doc="number of threads; default: all cores, or 1 below "
-                                  "250000 cells, and 1 for the SPH sub-steps of bodies of fewer than 2000 "
-                                  "particles in all (faster there: thread wake-ups cost more than they save)",
-                                  ge=1, le=4096)
-    seed: int = spec_field(0, unit="1", doc="seed of the random generator (particle seeding)", ge=0)
-    phi_scheme: Literal["cip", "thinc"] = spec_field("cip", unit="", doc="advection of the liquid fraction: "
-                                                 "\"cip\" (M3, clipped to [0, 1]) or \"thinc\" (THINC/WLIC, "
-                                                 "conservative flux form, fluid/thinc.py)")
-    free_surface_particles: bool = spec_field(False, unit="", doc="one-sided free-surface particles repair the "
-                                          "liquid fraction (docs/method.md section 3, M2, M6)")
-    particles_per_cell: int | None = spec_field(None, unit="1", doc="target particles per band cell; default 4 in "
-                                            "2D, 8 in 3D", ge=1, le=64)
-    particle_band: int = spec_field(3, unit="cells", doc="width of the particle band on the liquid side of "
-                                "phi = 0.5", ge=1, le=10)
-    particle_refill_depth: float = spec_field(0.5, unit="dx", doc="a redistribution adds particles only this close to "
-                                          "the surface (seeding fills the whole band): 0.5 (r_max) by default, "
-                                          "particle_band for docs/method.md's refill of the whole band "
-                                          "(interface/particles.py has the measurements)", gt=0.1, le=10)
-    redistribute_every: int = spec_field(10, unit="steps", doc="steps between particle redistributions", ge=1,
-                                     le=100_000)
-    particle_conservation: Literal["none", "enclosed", "added"] = spec_field(
-        "none", unit="", doc="\"enclosed\": after M2 the liquid volume inside phi = 0.5 is brought back to its "
-        "value at the start, taken from the cells no particle supports (a volume-neutral variant of M2, "
-        "interface/correction.py; closed domains only: no inflow or outflow); \"added\": what M2 added in a step "
-        "is taken back from the cells no particle supports (the rest off the interface cells, in proportion "
-        "to phi (1 - phi)), so sum(phi) is unchanged by the particles (with "
-        "phi_volume_correction, a closed tank holds its liquid volume); \"none\": M2 as docs/method.md writes it, "
-        "which only adds liquid")
-    phi_volume_correction: bool = spec_field(False, unit="", doc="after each CIP step of the liquid fraction, put "
-                                         "the step's change of the liquid volume back on the interface cells, "
-                                         "in proportion to phi (1 - phi) (fluid/volume_correction.py: the clip "
-                                         "to [0, 1] is not conservative); closed domains only: no inflow or "
-                                         "outflow; phi_scheme \"thinc\" conserves by itself and ignores it")
-    body_slip: bool = spec_field(False, unit="", doc="bodies impose only their normal velocity outside their "
-                             "phi_3 = 1/2 surface, so the fluid slips past them (for flows whose boundary layer "
-                             "is far thinner than a cell: the no-slip blend over the smeared footprint gives a "
-                             "body at constant speed a drag of about 0.6 rho R V^2 at R/dx = 10); false: M4's "
-                             "no-slip blend as docs/method.md writes it")
-    body_gas_compressible: bool = spec_field(True, unit="", doc="false: the gas in the cells a body's smoothed "
-                                         "footprint covers, and one cell around them, is incompressible in M5 "
-                                         "(it is the film M1 leaves between the footprint and the liquid's "
-                                         "profile, not air: compressible, it damped a PVC ring's ringing to a "
-                                         "quarter in four periods; docs/cases/cylinder-entry.md)")
-    elastic_predictor: bool = spec_field(True, unit="", doc="elastic bodies enter M4 with their velocity plus "
-                                         "the change their own stresses gave it over the last step, so the "
-                                         "pressure solve sees where the wall is going (docs/architecture.md, "
-                                         "'Coupling, elastic predictor'); false: M4 with the bodies' velocity "
-                                         "as docs/method.md writes it")
-    body_velocity_after_step: bool = spec_field(True, unit="", doc="repeat M4 after the bodies moved, so the step "
-                                                "ends with the grid moving with the bodies; false: the step "
-                                                "ends on the projected velocity")
-    fsi_pressure: Literal["grid", "fluid"] = spec_field(
-        "grid", unit="", doc="the pressure an elastic body's load M12 takes: \"grid\", the grid pressure "
-        "interpolated as docs/method.md step 6 writes it, which inside the body's footprint holds the projection's "
-        "constraint on the grid's copy of the body (cylinder-entry's PVC ring rang 5.6 % low in air with it); "
-        "\"fluid\", the fluid's pressure fitted (linear least squares) from the cells of less than half solid "
-        "around each particle (the ring in air then rings 1.3 % low, but a thin ring in water, R/h = 10, "
-        "carried only half its added mass: docs/architecture.md). Rigid and prescribed bodies always take the "
-        "grid pressure (their motion takes only the resultant)")
-
-    @model_validator(mode="after")
-    def _check_refill(self) -> NumericsSpec:
-        """The refill layer lies inside the band."""
-        if self.particle_refill_depth > self.particle_band:
-            raise CaseProblems([("particle_refill_depth", self.particle_refill_depth,
-                                 f"must not exceed particle_band ({self.particle_band} cells)")])
-        return self
-
-
-class ProbeSpec(SpecModel):
-    """A time series written to series.csv: a value at a point, along a line, or over the domain."""
-
-    name: str = spec_field(unit="", doc="column name, unique, letters digits _ . -", pattern=r"^[A-Za-z0-9_.-]+$",
-                       max_length=64)
-    quantity: Literal["pressure", "velocity_x", "velocity_y", "velocity_z", "speed", "phi_liquid", "density",
-                      "liquid_front", "liquid_height", "liquid_volume", "kinetic_energy", "max_speed",
-                      "max_divergence"] = spec_field(unit="", doc="what to measure")
-    point: list[float] | None = spec_field(
-        None, unit="m", doc="where: the point of a point quantity; liquid_front scans +x from it, "
-                            "liquid_height scans up the last axis (+y in 2D) from it; none for global quantities")
-
-    @model_validator(mode="after")
-    def _check(self) -> ProbeSpec:
-        """Point and line quantities need a point; global ones take none."""
-        if self.quantity in GLOBAL_QUANTITIES and self.point is not None:
-            raise CaseProblems([("point", self.point, f"'{self.quantity}' is a global quantity: it takes no point")])
-        if self.quantity not in GLOBAL_QUANTITIES and self.point is None:
-            raise CaseProblems([("point", NO_VALUE, f"missing: '{self.quantity}' needs a point")])
-        return self
-
-
-def _absolute_data_path(value: str) -> str:
-    """A data set's name as given, or, for a relative path to an existing file, that file's absolute path."""
-    path = Path(value).expanduser()
-    if value not in builtin_data() and not path.is_absolute() and path.is_file():
-        return str(path.resolve())
-    return value
-
-
-class ReferenceSpec(SpecModel):
-    """Measured or published data that a probe's series is drawn against (figures/<probe>_reference.png)."""
-
-    probe: str = spec_field(unit="", doc="name of the probe (in [[probes]]) whose series is compared", max_length=64)
-    data: str = spec_field(unit="", doc="the data set: a CSV shipped with hydroelastic by its file name (e.g. "
-                       "martin_moyce_a2.25in.csv; the list is in src/hydroelastic/data/) or a file path; '#' "
-                       "comment lines, a header line, then rows whose first two columns are compared",
-                       min_length=1)
-    label: str = spec_field("", unit="", doc="legend text for the data, e.g. its source", max_length=200)
-    time_scale: float = spec_field(1.0, unit="1/s", doc="the data's first column is the time times this, e.g. "
-                               "sqrt(2 g / a) for T = t sqrt(2 g / a)", gt=0)
-    value_scale: float = spec_field(1.0, unit="1/(probe unit)", doc="the data's second column is the probe's value "
-                                "times this, e.g. 1 / a for Z = x / a", gt=0)
-    x_range: list[float] | None = spec_field(None, unit="(data's first column)", doc="[low, high]: only the data "
-                                         "rows whose first column lies in this range are drawn and compared "
-                                         "(e.g. the times before the front reaches the tank's end)",
-                                         min_length=2, max_length=2)
-    x_label: str = spec_field("", unit="", doc="axis label of the data's first column (default: its header)",
-                          max_length=100)
-    y_label: str = spec_field("", unit="", doc="axis label of the data's second column (default: its header)",
-                          max_length=100)
-
-    @field_validator("data")
-    @classmethod
-    def _absolute(cls, value: str) -> str:
-        """A relative path to an existing file becomes absolute, so the run's case.toml finds it from anywhere."""
-        return _absolute_data_path(value)
-
-    def rows(self) -> tuple[np.ndarray, list[str]]:
-        """The data rows inside x_range (all without it) and the two column names (:func:`load_reference`)."""
-        data, names = load_reference(self.data)
-        if self.x_range is not None:
-            data = data[(data[:, 0] >= self.x_range[0]) & (data[:, 0] <= self.x_range[1])]
-        return data, names
-
-
-class ProfileSpec(SpecModel):
-    """Measured or published data that a field along a line is drawn against, at the run's last field output."""
-
-    name: str = spec_field(unit="", doc="figure name (figures/<name>_profile.png), unique, letters digits _ . -",
-                       pattern=r"^[A-Za-z0-9_.-]+$", max_length=64)
-    quantity: Literal["velocity_x", "velocity_y", "velocity_z", "pressure", "phi_liquid", "density"] = spec_field(
-        unit="", doc="the field sampled at the cell centres along the line")
-    point: list[float] = spec_field(unit="m", doc="a point on the line")
-    axis: Literal["x", "y", "z"] = spec_field(unit="", doc="the line's direction through the point")
-    data: str = spec_field(unit="", doc="the data set, as in [[references]]: a shipped CSV by its file name (e.g. "
-                       "ghia1982_u_vertical_centreline.csv) or a file path", min_length=1)
-    columns: list[str] | None = spec_field(None, unit="", doc="[coordinate, value]: the data's two columns by their "
-                                       "header names (default: the first two)", min_length=2, max_length=2)
-    label: str = spec_field("", unit="", doc="legend text for the data, e.g. its source", max_length=200)
-    coordinate_scale: float = spec_field(1.0, unit="1/m", doc="the data's coordinate is the position along the axis "
-                                     "times this (e.g. 1 / L)", gt=0)
-    value_scale: float = spec_field(1.0, unit="1/(quantity unit)", doc="the data's value is the field times this "
-                                "(e.g. 1 / U_lid)", gt=0)
-    x_label: str = spec_field("", unit="", doc="axis label of the coordinate (default: its header)", max_length=100)
-    y_label: str = spec_field("", unit="", doc="axis label of the value (default: its header)", max_length=100)
-
-    @field_validator("data")
-    @classmethod
-    def _absolute(cls, value: str) -> str:
-        """A relative path to an existing file becomes absolute (as ReferenceSpec.data)."""
-        return _absolute_data_path(value)
-
-    def rows(self) -> tuple[np.ndarray, list[str]]:
-        """The data rows (coordinate, value) and their column names (:func:`load_reference`)."""
-        return load_reference(self.data, tuple(self.columns) if self.columns else (0, 1))
-
-
-class OutputSpec(SpecModel):
-    """What is written, and how often."""
-
-    interval: float = spec_field(0.01, unit="s", doc="time between series.csv rows (probes)", gt=0)
-    fields_interval: float | None = spec_field(
-        None, unit="s", doc="time between VTK field files; default 10 x interval; 0 disables", ge=0)
-    figures: bool = spec_field(True, unit="", doc="draw figures at the end of the run")
-    float32_fields: bool = spec_field(False, unit="", doc="write fields in single precision")
-    checkpoint_steps: int | None = spec_field(None, unit="1", doc="steps between checkpoints (HDF5, for --resume); "
-                                          "default: by wall time only", ge=1)
-    checkpoint_wall: float | None = spec_field(600.0, unit="s", doc="wall-clock seconds between checkpoints", gt=0)
-    checkpoint_keep: int = spec_field(2, unit="1", doc="how many of the newest checkpoints to keep", ge=1, le=1000)
-
-    @model_validator(mode="after")
-    def _fill(self) -> OutputSpec:
-        """Default fields_interval = 10 x interval."""
-        if self.fields_interval is None:
-            self.fields_interval = 10.0 * self.interval
-        return self
 
 
 def _cell_counts(lengths: list[float], dx: float) -> list[float]:

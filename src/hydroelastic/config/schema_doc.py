@@ -20,7 +20,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
-from hydroelastic.config import schema
+from hydroelastic.config import records, schema
 from hydroelastic.config.schema import Case
 
 REGENERATE = "python -m hydroelastic.config.schema_doc > docs/case-file.md"
@@ -237,11 +237,39 @@ def _section(name: str, info: FieldInfo, model: type[BaseModel]) -> list[str]:
     checks = _checks(model)
     if checks:
         lines += ["", "Rules: " + " ".join(checks)]
+    lines += _nested_sections(model, heading.strip("[]"))
     if model is schema.RegionSpec:
         lines += ["", *_shapes_table()]
-    if model is schema.ProbeSpec:
+    if model is records.ProbeSpec:
         lines += ["", *_quantities_table()]
     return lines + [""]
+
+
+def _nested_models(ann: Any) -> list[type[BaseModel]]:
+    """The models a field holds: itself, the items of an array, the values of a table (``dofs.x``)."""
+    found = []
+    for member in _members(ann):
+        origin = typing.get_origin(member)
+        if origin is list or origin is dict:
+            found += [m for a in typing.get_args(member)[-1:] for m in _members(a) if _is_model(m)]
+        elif _is_model(member):
+            found.append(member)
+    return found
+
+
+def _nested_sections(model: type[BaseModel], prefix: str) -> list[str]:
+    """One sub-section per key of ``model`` whose value is a table or an array of tables (``[bodies.material]``)."""
+    lines: list[str] = []
+    for name, info in model.model_fields.items():
+        for inner in _nested_models(info.annotation):
+            ann = _members(info.annotation)
+            kind = "[[{}]]" if any(typing.get_origin(a) is list for a in ann) else "[{}]"
+            where = f"{prefix}.{name}" + (".<name>" if any(typing.get_origin(a) is dict for a in ann) else "")
+            lines += ["", f"### `{kind.format(where)}`", "", _docstring(inner), "", *_key_table(inner)]
+            checks = _checks(inner)
+            if checks:
+                lines += ["", "Rules: " + " ".join(checks)]
+    return lines
 
 
 def _boundaries_section(model: type[BaseModel]) -> list[str]:
@@ -276,9 +304,9 @@ def _quantities_table() -> list[str]:
     """The probe quantities by kind, with the unit of their series.csv column."""
     from hydroelastic.io.probes import UNITS
 
-    kinds = [(schema.POINT_QUANTITIES, "point", "the value at `point` (interpolated)"),
-             (schema.LINE_QUANTITIES, "line", "along a line from `point` (see `point` above)"),
-             (schema.GLOBAL_QUANTITIES, "global", "over the whole domain: no `point`")]
+    kinds = [(records.POINT_QUANTITIES, "point", "the value at `point` (interpolated)"),
+             (records.LINE_QUANTITIES, "line", "along a line from `point` (see `point` above)"),
+             (records.GLOBAL_QUANTITIES, "global", "over the whole domain: no `point`")]
     lines = ["### Quantities", "", "| `quantity` | kind | unit | where |", "|---|---|---|---|"]
     for names, kind, where in kinds:
         for q in names:

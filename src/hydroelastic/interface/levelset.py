@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, loop_index, prange, serial_kernel
-from ..grid.interpolation import storage_origin, trilinear
+from ..grid.interpolation import interpolate_centres, storage_origin, trilinear
 from ..grid.staggered import CENTRE, StaggeredGrid
 
 
