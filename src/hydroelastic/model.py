@@ -6,7 +6,7 @@ free-surface particles' correction (M2), phi_3 from the bodies' SPH particles
 no-slip blend of the bodies' velocity (M4), the pressure equation M5 and the
 projection, the bodies' load (M12) and motion over the step (SPH sub-steps or
 Newton-Euler), then Yabe's update of the carried CIP gradients. A case without
-fluids runs only the bodies (:meth:`Model._step_bodies_in_vacuum`).
+fluids runs only the bodies (:meth:`Model.plan_phases`).
 """
 from __future__ import annotations
 
@@ -24,7 +24,6 @@ from .fluid.phases import PhaseProperties, compressibility, mixture_properties, 
 from .fluid.poisson import make_solver
 from .fluid.pressure import ProjectionInfo, project, subtract_pressure_gradient
 from .fluid.viscosity import add_smagorinsky_viscosity, add_viscous_acceleration
-from .fluid.volume_correction import restore_liquid_volume
 from .grid.boundary import BoundaryConditions, absorb_liquid, absorbs_liquid, fill_scalar_halos, fill_velocity_halos
 from .grid.staggered import CENTRE, FACES, StaggeredGrid
 from .operators.staggered_ops import velocity_faces_to_location
@@ -35,6 +34,19 @@ _NO_SOLID = PhaseProperties(density=1000.0, viscosity=0.0)
 
 #: Numerics.fsi_pressure: the pressures an elastic body's load M12 can take
 FSI_PRESSURES = ("grid", "fluid")
+
+#: Numerics.phi_scheme: the advection of phi_liquid, a strategy built once from the numerics
+PHI_SCHEMES = {"cip": lambda n: cip.ClippedCIP(volume_correction=n.phi_volume_correction),
+               "thinc": lambda n: thinc.THINC()}
+
+
+def make_phi_scheme(numerics: "Numerics"):
+    """The phi_liquid scheme ``numerics.phi_scheme`` names (:data:`PHI_SCHEMES`), with its options."""
+    try:
+        make = PHI_SCHEMES[numerics.phi_scheme]
+    except KeyError:
+        raise ValueError(f"unknown phi_scheme {numerics.phi_scheme!r}; known: {tuple(PHI_SCHEMES)}") from None
+    return make(numerics)
 
 
 @dataclass
@@ -86,17 +98,28 @@ class Numerics:
     phi_volume_correction: bool = False
 
 
-class _PhaseClock:
-    """Adds the wall time since the last lap to ``seconds[name]`` (the phases' share of a run)."""
+@dataclass(frozen=True)
+class Phase:
+    """One phase of a step: ``Model.<method>(**inputs, **options)``, its result kept as ``output``.
 
-    def __init__(self, seconds: dict):
-        self.seconds = seconds
-        self.last = time.perf_counter()
+    ``inputs`` name the values the step's phases hand each other, each passed as the keyword of
+    that name: ``dt`` (s) and every earlier phase's ``output``. ``options`` are fixed keyword
+    arguments. The phase's wall time adds to ``Model.phase_seconds[clock]`` (the names
+    ``summary.json`` reports). The method's docstring states the phase's postcondition.
+    """
 
-    def lap(self, name: str) -> None:
-        now = time.perf_counter()
-        self.seconds[name] = self.seconds.get(name, 0.0) + now - self.last
-        self.last = now
+    method: str
+    clock: str
+    inputs: tuple[str, ...] = ()
+    output: str | None = None
+    options: dict = field(default_factory=dict)
+
+    @property
+    def label(self) -> str:
+        """The method with its options, as the docs write the phase: ``impose_solid_velocity(after=True)``."""
+        if not self.options:
+            return self.method
+        return f"{self.method}({', '.join(f'{k}={v!r}' for k, v in self.options.items())})"
 
 
 @dataclass
@@ -121,6 +144,7 @@ class Model:
         self.numerics = numerics or Numerics()
         if self.numerics.fsi_pressure not in FSI_PRESSURES:
             raise ValueError(f"unknown fsi_pressure {self.numerics.fsi_pressure!r}; known: {FSI_PRESSURES}")
+        self.phi_scheme = make_phi_scheme(self.numerics)  # cip.ClippedCIP or thinc.THINC
         self.solver = make_solver(self.numerics.poisson)
         self.time = 0.0
         self.step_count = 0
@@ -142,10 +166,12 @@ class Model:
         self.phase_seconds: dict[str, float] = {}  # wall seconds spent in each phase of step(), summed
         self.fluid = True  # False: a solid-only case, the bodies move in vacuum and no fluid is solved
         self._advecting = [[grid.zeros(f) for _ in range(3)] for f in FACES + (CENTRE,)]
+        self._phases: tuple[Phase, ...] | None = None  # plan_phases(), at the first step
 
     # --- set-up ------------------------------------------------------------------------------
     def initialise(self) -> None:
         """Make the state consistent after the fields were set: properties, halos, CIP gradients."""
+        self._phases = None  # the particles seeded below, the bodies added before: planned at the first step
         if self.bodies:
             self.update_solid_fraction()
             # a body displaces the liquid its particles cover: the phases must not overlap at the start
@@ -290,7 +316,10 @@ class Model:
             b.restore_state(saved_bodies[b.name])
 
     def fill_halos(self) -> None:
-        """Write every halo (and the prescribed boundary-face velocities) from the boundary conditions."""
+        """Write every halo (and the prescribed boundary-face velocities) from the boundary conditions.
+
+        Postcondition: the halos of u, its CIP gradients, phi, rho and mu consistent with the interior.
+        """
         fill_velocity_halos(self.grid, self.bcs, self.velocity, self.time, self.velocity_gradient)
         self.fill_phi_halos()
         fill_scalar_halos(self.grid, self.bcs, self.density)
@@ -304,57 +333,83 @@ class Model:
         fill_scalar_halos(self.grid, self.bcs, self.phi_liquid, grad)
 
     # --- the phases of one step ----------------------------------------------------------------
+    def plan_phases(self) -> tuple[Phase, ...]:
+        """The phases of one step of this case, in the order of METHOD.md section 2.
+
+        A case without fluid moves only its bodies. Otherwise the free-surface particles' phases
+        come with ``numerics.free_surface_particles``, the bodies' phases with bodies (the
+        projection then solves for the pressure increment), and M4 after the solid moved with
+        ``numerics.body_velocity_after_step``. A new phase is one line here.
+        """
+        if not self.fluid:
+            return (Phase("advance_bodies", "solid", ("dt",), "substeps"),                  # 7-8, no fluid load
+                    Phase("update_solid_fraction", "coupling"))                             # 2: phi_3 (M2)
+        particles, bodies = self.particles is not None, bool(self.bodies)
+        after = bodies and self.numerics.body_velocity_after_step
+        plan = (
+            (True, Phase("fill_halos", "advection")),                                       # halos from the BCs
+            (particles, Phase("snapshot_velocity", "advection", output="start_velocity")),  # u^n for M6
+            (True, Phase("advect", "advection", ("dt",), "advected")),                      # 1: CIP (M3)
+            (particles, Phase("correct_by_particles", "interface", ("start_velocity", "dt"))),  # 2, 9: M6, M2
+            (bodies, Phase("update_solid_fraction", "coupling")),                           # 2: phi_3 (M2)
+            (True, Phase("update_phases", "non_advection")),                                # 2: M1
+            (bodies, Phase("snapshot_velocity", "non_advection", output="before")),         # u before step 3
+            (True, Phase("non_advection", "non_advection", ("dt",))),                       # 3: u*
+            (bodies, Phase("subtract_old_pressure_gradient", "coupling", ("dt",))),         # 5 for the increment
+            (bodies, Phase("impose_solid_velocity", "coupling", ("dt", "before"))),         # 4: M4
+            (True, Phase("project", "pressure", ("dt",), "projection", {"increment": bodies})),  # 5: M5
+            (bodies, Phase("couple_bodies", "solid", ("dt",), "substeps")),                 # 6-8: M12, motion
+            (after, Phase("impose_solid_velocity", "coupling", ("dt",), options={"after": True})),  # 4 again
+            (True, Phase("update_cip_gradients", "advection", ("advected",))),              # Yabe's update
+        )
+        return tuple(phase for wanted, phase in plan if wanted)
+
+    @property
+    def phases(self) -> tuple[Phase, ...]:
+        """The phases :meth:`step` runs (:meth:`plan_phases`), planned once, at the first step after initialise."""
+        if self._phases is None:
+            self._phases = self.plan_phases()
+        return self._phases
+
     def step(self, dt: float) -> StepReport:
-        """Advance the fluid and the bodies by ``dt`` seconds (METHOD.md section 2, steps 1-9)."""
+        """Advance the fluid and the bodies by ``dt`` seconds (METHOD.md section 2): each of :attr:`phases` in turn."""
         if dt == 0.0:
             return self.report
-        if not self.fluid:
-            return self._step_bodies_in_vacuum(dt)
-        clock = _PhaseClock(self.phase_seconds)
-        self.fill_halos()
-        start_velocity = [vc.copy() for vc in self.velocity] if self.particles is not None else None
-        advected = self.advect(dt)                 # 1: CIP on u and phi_liquid (M3)
-        clock.lap("advection")
-        if self.particles is not None:             # 2 and 9: particles in u^n, correction M2
-            self.correct_by_particles(start_velocity, dt)
-            clock.lap("interface")
-        self.update_solid_fraction()               # 2: phi_3 from the SPH particles (M2)
-        clock.lap("coupling")
-        self.update_phases()                       # 2: M1
-        before = [vc.copy() for vc in self.velocity] if self.bodies else None
-        self.non_advection(dt)                     # 3: viscosity, LES, gravity -> u*
-        clock.lap("non_advection")
-        self.impose_solid_velocity(dt, before=before)  # 4: no-slip on the bodies (M4)
-        clock.lap("coupling")
-        info = self.project(dt)                    # 5: M5 and u = u* - dt grad p / rho
-        clock.lap("pressure")
-        substeps = self.couple_bodies(dt)          # 6-8: pressure to the particles, M12, solid sub-steps
-        clock.lap("solid")
-        if self.numerics.body_velocity_after_step:
-            self.impose_solid_velocity(dt, after=True)  # 4 again: the grid moves with the bodies
-        clock.lap("coupling")
-        self.update_cip_gradients(advected)        # Yabe: grad += grad(u^{n+1} - u_advected)
-        clock.lap("advection")
+        values = {"dt": dt}
+        for phase in self.phases:
+            self._run_phase(phase, values)
         self.time += dt
         self.step_count += 1
-        self.report = StepReport(dt=dt, projection=info, substeps=substeps)
+        self.report = StepReport(dt=dt, projection=values.get("projection"), substeps=values.get("substeps", 0))
         return self.report
 
-    def _step_bodies_in_vacuum(self, dt: float) -> StepReport:
-        """A solid-only step: every body advances dt (s) under gravity and its own forces, no fluid load."""
-        clock = _PhaseClock(self.phase_seconds)
+    def _run_phase(self, phase: Phase, values: dict) -> None:
+        """Call ``phase`` with its inputs from ``values``, keep its output there, add its wall time to its clock."""
+        start = time.perf_counter()
+        result = getattr(self, phase.method)(**{name: values[name] for name in phase.inputs}, **phase.options)
+        if phase.output is not None:
+            values[phase.output] = result
+        self.phase_seconds[phase.clock] = self.phase_seconds.get(phase.clock, 0.0) + time.perf_counter() - start
+
+    def snapshot_velocity(self) -> list[np.ndarray]:
+        """A copy of the three face-velocity arrays (m/s, with halos); the model is unchanged."""
+        return [vc.copy() for vc in self.velocity]
+
+    def advance_bodies(self, dt: float) -> int:
+        """Bodies in vacuum: each advances dt (s) under gravity and its own forces; returns the largest M.
+
+        Postcondition: the bodies at t + dt, no fluid load on them.
+        """
         with self._solid_threads():
-            substeps = max((body.advance(dt) for body in self.bodies), default=0)
-        clock.lap("solid")
-        self.update_solid_fraction()
-        clock.lap("coupling")
-        self.time += dt
-        self.step_count += 1
-        self.report = StepReport(dt=dt, projection=None, substeps=substeps)
-        return self.report
+            return max((body.advance(dt) for body in self.bodies), default=0)
 
     def advect(self, dt: float) -> list[np.ndarray]:
-        """C-CUP advection phase: CIP for each velocity component and the liquid fraction; returns u after it."""
+        """C-CUP advection phase: CIP for each velocity component, phi_liquid by :attr:`phi_scheme`; returns u after it.
+
+        Postcondition: u, its CIP gradients and phi carried over dt in the velocity of the start
+        of the step, their halos filled; the copy returned is what Yabe's gradient update
+        (:meth:`update_cip_gradients`) subtracts.
+        """
         g = self.grid
         u, v, w = self.velocity
         # every component is advected by the velocity at the start of the step
@@ -369,19 +424,8 @@ class Model:
         # alternate the sweep order (x, y, z then z, y, x) so the splitting error cancels over two steps
         reverse = bool(self.step_count % 2)
         # phi first: THINC's fluxes need the face velocities u^n, which the loop below advects in place
-        lo, hi = g.bounds()
-        if self.numerics.phi_scheme == "thinc":
-            thinc.thinc_advect(self.phi_liquid, u, v, w, dt, g.dx, lo, hi, g.sz, reverse=reverse)
-            self.fill_phi_halos(gradient=False)
-            self.phi_liquid_gradient[:] = cip.central_gradient(self.phi_liquid, g.dx, lo, hi, g.sz)
-        else:
-            a = self._advecting[3]
-            interior = g.interior()
-            before = float(np.sum(self.phi_liquid[interior])) if self.numerics.phi_volume_correction else 0.0
-            cip.cip_advect(self.phi_liquid, self.phi_liquid_gradient, a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
-                           clip_range=(0.0, 1.0), reverse=reverse)
-            if self.numerics.phi_volume_correction:
-                restore_liquid_volume(self.phi_liquid, interior, before)
+        self.phi_scheme.advect(g, self.phi_liquid, self.phi_liquid_gradient, self.velocity, self._advecting[3], dt,
+                               reverse, lambda: self.fill_phi_halos(gradient=False))
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             a = self._advecting[c]
@@ -396,6 +440,7 @@ class Model:
 
         The particles move in the velocity of the start of the step over the same interval as
         the CIP advection of phi, so both describe the same surface when M2 compares them.
+        Postcondition: phi never lower than the particles say; redistributed every K steps.
         """
         from .interface import correct_liquid_fraction
         g = self.grid
@@ -409,7 +454,10 @@ class Model:
         return added
 
     def update_solid_fraction(self) -> None:
-        """phi_3 (clipped to 1) and rho_3 (kg/m^3) at the cell centres from every body's SPH particles (M2)."""
+        """phi_3 (clipped to 1) and rho_3 (kg/m^3) at the cell centres from every body's SPH particles (M2).
+
+        Postcondition: phi_3 in [0, 1] where the bodies are now, halos filled.
+        """
         if not self.bodies:
             return
         solid_fraction(self.grid, [(b.particles.positions, b.volumes(), b.particles.mass, b.smoothing_length)
@@ -417,20 +465,26 @@ class Model:
         fill_scalar_halos(self.grid, self.bcs, self.phi_solid)
         fill_scalar_halos(self.grid, self.bcs, self.solid_density)
 
+    def subtract_old_pressure_gradient(self, dt: float) -> None:
+        """The first half of the incremental projection: u* -= dt grad p^n / rho (m/s), p^n the pressure (Pa).
+
+        M4 then blends velocities that the old pressure already balances, so that it leaves a
+        fluid at rest around a body at rest at rest; :meth:`project` with ``increment`` finishes it.
+        Postcondition: u holds u* - dt grad p^n / rho; the pressure is unchanged.
+        """
+        subtract_pressure_gradient(self.grid, self.bcs, self.velocity, self.density, self.pressure, dt)
+
     def impose_solid_velocity(self, dt: float, after: bool = False, before=None) -> None:
         """M4 on every face: u = phi_3 u_s + (1 - phi_3) u*, u_s the bodies' SPH velocity (m/s).
 
-        Before the pressure solve (``after`` False) the old pressure gradient is taken out of u*
-        first, and :meth:`project` solves for the increment; ``after`` repeats the blend once
-        the bodies have moved. ``before``: the face velocities before the non-advection phase;
-        the free components of the bodies take the step's increment u* - before too (the predictor).
+        Before the pressure solve (``after`` False) u* is what :meth:`subtract_old_pressure_gradient`
+        left; ``after`` repeats the blend once the bodies have moved. ``before``: the face
+        velocities before the non-advection phase; the free components of the bodies take the
+        step's increment u* - before too (the predictor). Postcondition: the grid moves with the
+        bodies in their footprint, halos filled.
         """
         if not self.bodies:
             return
-        if not after:
-            # incremental projection (M5 for the increment): blend velocities that the old pressure
-            # already balances, so that M4 leaves a fluid at rest around a body at rest at rest
-            subtract_pressure_gradient(self.grid, self.bcs, self.velocity, self.density, self.pressure, dt)
         increment = None if before is None else [vc - b for vc, b in zip(self.velocity, before)]
         predict = not after and self.numerics.elastic_predictor
         impose_solid_velocity(self.grid, self.velocity,
@@ -442,7 +496,10 @@ class Model:
         fill_velocity_halos(self.grid, self.bcs, self.velocity, self.time + dt, set_normal=True)
 
     def couple_bodies(self, dt: float) -> int:
-        """Steps 6-8: grid pressure to each body's particles, its load M12, its motion over dt; returns max M."""
+        """Steps 6-8: grid pressure to each body's particles, its load M12, its motion over dt; returns max M.
+
+        Postcondition: the bodies at t + dt under the step's pressure.
+        """
         if not self.bodies:
             return 0
         fill_scalar_halos(self.grid, self.bcs, self.pressure)
@@ -472,7 +529,10 @@ class Model:
             set_threads(fluid_threads)
 
     def update_phases(self) -> None:
-        """Rebuild phi_gas, density and viscosity from the density functions (M1) in every cell."""
+        """Rebuild phi_gas, density and viscosity from the density functions (M1) in every cell.
+
+        Postcondition: phi_gas + phi_liquid + phi_solid = 1, rho and mu by M1, halos filled.
+        """
         mixture_properties(self.phi_liquid, self.phi_solid, self.gas, self.liquid, self.solid,
                            self.phi_gas, self.density, self.viscosity,
                            solid_density=self.solid_density if self.bodies else None)
@@ -480,7 +540,10 @@ class Model:
         fill_scalar_halos(self.grid, self.bcs, self.viscosity)
 
     def non_advection(self, dt: float) -> None:
-        """C-CUP non-advection phase: explicit viscous stress (with LES eddy viscosity) and gravity."""
+        """C-CUP non-advection phase: explicit viscous stress (with LES eddy viscosity) and gravity.
+
+        Postcondition: u holds u*, halos filled; ``effective_viscosity`` the step's mu (Pa s).
+        """
         g = self.grid
         mu = self.viscosity
         if self.numerics.les and self.numerics.smagorinsky > 0:
@@ -511,36 +574,30 @@ class Model:
             kappa[near_bodies(self.phi_solid, bool(self.grid.sz))] = 0.0
         return kappa
 
-    def project(self, dt: float) -> ProjectionInfo:
-        """Pressure equation M5 (compressible gas term when a sound speed is set) and the projection."""
+    def project(self, dt: float, increment: bool = False) -> ProjectionInfo:
+        """Pressure equation M5 (compressible gas term when a sound speed is set) and the projection.
+
+        ``increment``: u already holds u* - dt grad p^n / rho (:meth:`subtract_old_pressure_gradient`)
+        and the solve is for p^(n+1) - p^n. Where every phase is incompressible the solve's
+        stopping rule holds max |div u| below ``numerics.divergence_tolerance`` U / dx, U the
+        largest face speed of u* (:func:`hydroelastic.fluid.pressure.project`). Postcondition:
+        the pressure p^(n+1) (Pa) and u = u* - dt grad p / rho with max |div u| at that target
+        (with a compressible gas: div u + dt kappa (p - p^n) = 0 to the solver tolerance).
+        """
         kappa = self.compressibility(dt)
-        g = self.grid
-        rtol = self.numerics.poisson_rtol
-        target = self.numerics.divergence_tolerance * self.max_speed() / g.dx if kappa is None else None
-        increment = bool(self.bodies)
-        saved = [vc.copy() for vc in self.velocity[:g.dimension]] if target else None
-        saved_pressure = self.pressure.copy() if target and increment else None
-        iterations, seconds = 0, 0.0
-        for _attempt in range(3):
-            info = project(g, self.bcs, self.velocity, self.density, self.pressure, dt, self.solver,
-                           kappa=kappa, rtol=rtol, maxiter=self.numerics.poisson_maxiter,
-                           gauge_weight=self.phi_gas, increment=increment)
-            iterations += info.iterations
-            seconds += info.seconds
-            if not target or info.max_divergence <= target or not info.converged:
-                break
-            # a 2-norm residual bounds the largest cell only loosely: tighten by the shortfall
-            rtol = max(rtol * 0.5 * target / info.max_divergence, 1e-15)
-            for c in range(g.dimension):
-                self.velocity[c][...] = saved[c]
-            if saved_pressure is not None:
-                self.pressure[...] = saved_pressure
-        info.iterations, info.seconds = iterations, seconds
+        target = self.numerics.divergence_tolerance * self.max_speed() / self.grid.dx if kappa is None else None
+        info = project(self.grid, self.bcs, self.velocity, self.density, self.pressure, dt, self.solver,
+                       kappa=kappa, rtol=self.numerics.poisson_rtol, maxiter=self.numerics.poisson_maxiter,
+                       gauge_weight=self.phi_gas, increment=increment, divergence_target=target)
         fill_velocity_halos(self.grid, self.bcs, self.velocity, self.time + dt, set_normal=False)
         return info
 
     def update_cip_gradients(self, advected: list[np.ndarray]) -> None:
-        """Add the gradient of the non-advection change of each velocity component to its CIP gradient."""
+        """Add the gradient of the non-advection change of each velocity component to its CIP gradient.
+
+        Postcondition (Yabe's C-CUP update): grad u += grad(u^(n+1) - ``advected``), so the CIP
+        gradients follow the non-advection change.
+        """
         g = self.grid
         for c in range(g.dimension):
             lo, hi = self._update_range(c)

@@ -236,3 +236,33 @@ def central_gradient(f, dx, lo, hi, sz) -> np.ndarray:
     _check(f, grad)
     _central_kernel(f, grad, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], int(bool(sz)), 0.5 / dx)
     return grad
+
+
+class ClippedCIP:
+    """``numerics.phi_scheme = "cip"``: M3 on the liquid fraction and its carried gradient, clipped to [0, 1].
+
+    ``volume_correction`` (``numerics.phi_volume_correction``): the step's change of sum(phi)
+    is put back on the interface cells afterwards (:mod:`.volume_correction`; closed domains).
+    Postcondition of :meth:`advect`: phi in [0, 1] and its gradient carried along the
+    characteristics of the cell-centre velocity; the halos are left to the caller.
+    """
+
+    name = "cip"
+
+    def __init__(self, volume_correction: bool = False):
+        self.volume_correction = bool(volume_correction)
+
+    def advect(self, grid, phi, gradient, faces, centres, dt, reverse, fill_halos) -> None:
+        """One step dt (s) of phi (1) and ``gradient`` (1/m) in place, in the ``centres`` velocity (m/s).
+
+        ``faces`` (the face velocities) and ``fill_halos`` are not needed by CIP: the arguments
+        every phi scheme takes (:class:`hydroelastic.fluid.thinc.THINC`).
+        """
+        from .volume_correction import restore_liquid_volume
+        lo, hi = grid.bounds()
+        interior = grid.interior()
+        before = float(np.sum(phi[interior])) if self.volume_correction else 0.0
+        cip_advect(phi, gradient, centres[0], centres[1], centres[2], dt, grid.dx, lo, hi, grid.sz,
+                   clip_range=(0.0, 1.0), reverse=reverse)
+        if self.volume_correction:
+            restore_liquid_volume(phi, interior, before)

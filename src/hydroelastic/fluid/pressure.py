@@ -108,8 +108,13 @@ def subtract_pressure_gradient(grid: StaggeredGrid, bcs: BoundaryConditions, vel
     _subtract_gradient(grid, bcs, vel, face_coefficients(grid, rho), q, dt)
 
 
+#: the most solves :func:`project` makes to meet its ``divergence_target``
+DIVERGENCE_ATTEMPTS = 3
+
+
 def project(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt, solver, kappa=None,
-            rtol: float = 1e-8, maxiter: int = 200, gauge_weight=None, increment: bool = False) -> ProjectionInfo:
+            rtol: float = 1e-8, maxiter: int = 200, gauge_weight=None, increment: bool = False,
+            divergence_target: float | None = None) -> ProjectionInfo:
     """Solve M5 for the pressure (Pa, written into ``p``) and make the face velocity divergence-free.
 
     In a closed domain with an incompressible gas the pressure is fixed only up to a constant;
@@ -119,7 +124,36 @@ def project(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt, solve
     ``increment``: ``vel`` already holds u* - dt grad p^n / rho (:func:`subtract_pressure_gradient`);
     the solve is for the increment dp = p^(n+1) - p^n (zero on open faces, and the
     compressible term of M5 is kappa dp), which is added to ``p``.
+
+    ``divergence_target`` (1/s; None or 0: none) is the stopping rule on max |div u| after the
+    projection: a 2-norm residual bounds the largest cell only loosely, so while a converged
+    solve leaves more than the target, ``rtol`` is tightened by the shortfall,
+    ``rtol * 0.5 * target / max|div u|`` (not below 1e-15), and the projection is made again
+    from u* (and, for the increment, from p^n; otherwise the last pressure is the warm start),
+    at most :data:`DIVERGENCE_ATTEMPTS` solves. The info returned is the last solve's, with the
+    iterations and seconds of all of them.
     """
+    saved = [vc.copy() for vc in vel[:grid.dimension]] if divergence_target else None
+    saved_pressure = p.copy() if divergence_target and increment else None
+    iterations, seconds = 0, 0.0
+    for _attempt in range(DIVERGENCE_ATTEMPTS):
+        info = _project_once(grid, bcs, vel, rho, p, dt, solver, kappa, rtol, maxiter, gauge_weight, increment)
+        iterations += info.iterations
+        seconds += info.seconds
+        if not divergence_target or info.max_divergence <= divergence_target or not info.converged:
+            break
+        rtol = max(rtol * 0.5 * divergence_target / info.max_divergence, 1e-15)
+        for c in range(grid.dimension):
+            vel[c][...] = saved[c]
+        if saved_pressure is not None:
+            p[...] = saved_pressure
+    info.iterations, info.seconds = iterations, seconds
+    return info
+
+
+def _project_once(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt, solver, kappa, rtol: float,
+                  maxiter: int, gauge_weight, increment: bool) -> ProjectionInfo:
+    """One solve of M5 at ``rtol`` and the projection with its pressure (:func:`project`'s arguments)."""
     lo, hi = grid.bounds()
     interior = grid.interior()
     u, v, w = vel

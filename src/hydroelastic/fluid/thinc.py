@@ -267,3 +267,26 @@ def thinc_advect(f, u, v, w, dt, dx, lo, hi, sz, reverse=False, beta=BETA, eps=E
                      float(eps))
         _update_kernel(source, fluxes[a], cfull, velocities[a], target, *box, *off, float(dt), float(dx))
         source = target
+
+
+class THINC:
+    """``numerics.phi_scheme = "thinc"``: the liquid fraction by THINC/WLIC fluxes, its gradient rebuilt after.
+
+    Conservative by itself, so it takes no volume correction. Postcondition of :meth:`advect`:
+    phi in [0, 1] (at CFL <= 1/2), its halos filled and its gradient the central difference of
+    the new phi (what the free-surface particles' correction M2 and the output read).
+    """
+
+    name = "thinc"
+
+    def advect(self, grid, phi, gradient, faces, centres, dt, reverse, fill_halos) -> None:
+        """One step dt (s) of phi (1) in place in the face velocities ``faces`` (m/s); ``gradient`` (1/m) rebuilt.
+
+        ``fill_halos()`` fills phi's halos (not the gradient's) from the boundary conditions;
+        ``centres`` (the cell-centre velocity CIP uses) is not needed.
+        """
+        from .cip import central_gradient
+        lo, hi = grid.bounds()
+        thinc_advect(phi, faces[0], faces[1], faces[2], dt, grid.dx, lo, hi, grid.sz, reverse=reverse)
+        fill_halos()
+        gradient[:] = central_gradient(phi, grid.dx, lo, hi, grid.sz)
