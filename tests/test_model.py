@@ -127,13 +127,13 @@ def _recording_projection(model: Model) -> dict:
     rec: dict = {}
     inner = model.project
 
-    def wrapped(dt):
+    def wrapped(dt, **options):
         g = model.grid
         rec["U"] = model.max_speed()
         rec["p_old"] = model.pressure[g.interior()].copy()
         kappa = model.compressibility(dt)
         rec["kappa"] = None if kappa is None else kappa[g.interior()]
-        return inner(dt)
+        return inner(dt, **options)
 
     model.project = wrapped
     return rec
@@ -416,3 +416,215 @@ def test_model_projection_meets_the_divergence_tolerance_on_random_fields(dim):
     info = model.project(1e-3)
     assert info.converged
     assert info.max_divergence <= 1e-8 * speed / grid.dx
+
+
+# ---------------------------------------------------------------------------------------- the step's phases
+def _small_tank(particles: bool = False, body: bool = False) -> Model:
+    """A 0.2 m tank (10 x 10 cells), water below 0.1 m, optionally with particles and a rigid cylinder."""
+    from hydroelastic.solid import shapes
+    from hydroelastic.verification.coupling_setup import rigid_body, tank
+    model = tank([0.2, 0.2], 0.02, water_level=0.1, numerics=Numerics(free_surface_particles=particles))
+    if body:
+        pos, vol = shapes.circle((0.1, 0.1), 0.03, 0.012)
+        model.add_body(rigid_body("cylinder", pos, vol, 500.0, 0.012))
+    model.initialise()
+    return model
+
+
+FLUID_PHASES = ["fill_halos", "advect", "update_phases", "non_advection", "project(increment=False)",
+                "update_cip_gradients"]
+ALL_PHASES = ["fill_halos", "snapshot_velocity", "advect", "correct_by_particles", "update_solid_fraction",
+              "update_phases", "snapshot_velocity", "non_advection", "subtract_old_pressure_gradient",
+              "impose_solid_velocity", "project(increment=True)", "couple_bodies",
+              "impose_solid_velocity(after=True)", "update_cip_gradients"]
+
+
+def _documented_phases() -> list[str]:
+    """The first column of docs/architecture.md's table of one fluid step, options dropped."""
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "docs" / "architecture.md").read_text()
+    table = text[text.index("## One fluid step"):].split("\n\n")[1]
+    rows = [line.split("|")[1].strip() for line in table.splitlines()[2:]]
+    return [row.strip("`").split("(")[0] for row in rows]
+
+
+@pytest.mark.parametrize("particles, body, expected, clocks", [
+    (False, False, FLUID_PHASES, {"advection", "non_advection", "pressure"}),
+    (True, True, ALL_PHASES, {"advection", "interface", "coupling", "non_advection", "pressure", "solid"}),
+], ids=["fluid-only", "particles-and-body"])
+def test_step_runs_the_planned_phases_in_the_documented_order(particles, body, expected, clocks):
+    """Model.phases is the case's list of METHOD.md section 2, built once; the docs' table lists them in order;
+    each phase's inputs come from an earlier phase; the step times each under its clock (summary.json's names)."""
+    model = _small_tank(particles, body)
+    assert [p.label for p in model.phases] == expected
+    assert model.phases is model.phases  # planned once
+    documented = _documented_phases()
+    assert [p.method for p in _small_tank(True, True).phases] == documented
+    produced = {"dt"}
+    for phase in model.phases:
+        assert set(phase.inputs) <= produced, phase
+        produced |= {phase.output} if phase.output else set()
+    # the advected velocity reaches Yabe's update: the runner hands each output on by name
+    handed = {}
+    advect, update = model.advect, model.update_cip_gradients
+    model.advect = lambda dt: handed.setdefault("out", advect(dt))
+    model.update_cip_gradients = lambda advected: (handed.setdefault("in", advected), update(advected))
+    report = model.step(model.stable_dt(0.25, 1e-3))
+    assert handed["in"] is handed["out"] and len(handed["in"]) == 2
+    assert set(model.phase_seconds) == clocks and all(v > 0.0 for v in model.phase_seconds.values())
+    assert report.projection is not None and report.projection.converged  # still water: p^n solves it already
+    assert report.substeps == (1 if body else 0)
+
+
+def test_a_case_without_fluid_plans_only_the_bodies():
+    """Model.fluid False: the bodies advance in vacuum (falling freely) and phi_3 follows them; no pressure solve."""
+    from hydroelastic.solid import shapes
+    from hydroelastic.verification.coupling_setup import G, rigid_body, tank
+    model = tank([0.2, 0.2], 0.02, water_level=None)
+    model.fluid = False
+    pos, vol = shapes.circle((0.1, 0.1), 0.03, 0.012)
+    body = rigid_body("ball", pos, vol, 500.0, 0.012, gravity=(0.0, -G))
+    model.add_body(body)
+    model.initialise()
+    assert [p.label for p in model.phases] == ["advance_bodies", "update_solid_fraction"]
+    before = model.phi_solid.copy()
+    for _ in range(10):
+        report = model.step(0.01)
+    assert report.projection is None and report.substeps >= 1
+    assert set(model.phase_seconds) == {"solid", "coupling"}
+    assert body.rigid.velocity[1] == pytest.approx(-G * 0.1, rel=1e-9)
+    assert not np.array_equal(model.phi_solid, before)  # phi_3 moved down with the body
+
+
+def test_the_incremental_projection_is_the_projection():
+    """subtract_old_pressure_gradient then project(increment=True) gives project's u and p^(n+1), to the solve."""
+    rng = np.random.default_rng(4)
+    models = []
+    for _ in range(2):
+        grid = StaggeredGrid((16, 12), 0.01, dimension=2)
+        W = Wall(slip=True)
+        bcs = BoundaryConditions(((W, W), (W, Outflow(pressure=0.0)), (W, W)))
+        model = Model(grid, bcs, PhaseProperties(1.2, 1.8e-5), PhaseProperties(1000.0, 1e-3),
+                      numerics=Numerics(les=False, compressible_gas=False, poisson_rtol=1e-12))
+        model.phi_liquid[grid.interior()] = (grid.mesh()[1] < 0.06).astype(float)
+        model.update_phases()
+        models.append(model)
+    state = rng.standard_normal(models[0].velocity[0].shape), rng.standard_normal(models[0].velocity[1].shape)
+    p_n = 100.0 * rng.standard_normal(models[0].pressure.shape)
+    for model in models:
+        model.velocity[0][...], model.velocity[1][...] = state
+        model.fill_halos()
+        model.pressure[...] = p_n
+        fill_scalar_halos(model.grid, model.bcs, model.pressure)
+    whole, split = models
+    dt = 1e-3
+    info = whole.project(dt)
+    split.subtract_old_pressure_gradient(dt)
+    assert not np.array_equal(split.velocity[1], whole.velocity[1])
+    info_inc = split.project(dt, increment=True)
+    assert info.converged and info_inc.converged
+    g = whole.grid
+    scale = float(np.max(np.abs(whole.pressure[g.interior()])))
+    # measured: 6e-13 of the largest pressure (2e4 Pa), 6e-11 m/s on velocities up to 3 m/s
+    np.testing.assert_allclose(split.pressure[g.interior()], whole.pressure[g.interior()], rtol=0, atol=1e-10 * scale)
+    for c in range(2):
+        np.testing.assert_allclose(split.velocity[c], whole.velocity[c], rtol=0, atol=1e-9)
+
+
+class _RecordingSolver:
+    """mgpcg, recording each solve's rtol, warm start, iterations and solution."""
+
+    def __init__(self):
+        self.inner, self.calls = make_solver("mgpcg"), []
+
+    def solve(self, *args, rtol, x0, **kw):
+        info = self.inner.solve(*args, rtol=rtol, x0=x0, **kw)
+        self.calls.append({"rtol": rtol, "x0": x0.copy(), "iterations": info.iterations, "p": info.p.copy(),
+                           "converged": info.converged})
+        return info
+
+
+@pytest.mark.parametrize("increment", [False, True])
+def test_projection_stopping_rule_repeats_the_solve_until_the_divergence_target(increment):
+    """pressure.project with divergence_target: a converged solve that leaves max |div u| above the target is
+    made again from u* at rtol * 0.5 * target / max |div u| (warm: from the last pressure; increment: from
+    p^n, the solve from zero), and the iterations of all the solves are summed."""
+    from hydroelastic.fluid.pressure import DIVERGENCE_ATTEMPTS
+    grid, bcs, vel, rho = _random_problem(2, "walls", 7, (40, 30, 1), math.log(1000.0), True)
+    u_star = [vc.copy() for vc in vel]
+    p_n = np.random.default_rng(1).standard_normal(grid.shape()) if increment else grid.zeros()
+    target = DIV_TOL * _max_face_speed(grid, vel) / grid.dx
+    dt, rtol = 1e-3, 1e-8
+
+    once_vel, once_p = [vc.copy() for vc in u_star], p_n.copy()
+    once = project(grid, bcs, once_vel, rho, once_p, dt, make_solver("mgpcg"), rtol=rtol, increment=increment)
+    assert once.converged and once.max_divergence > 2.0 * target  # rtol alone misses it (measured 3.6e-8 U/dx)
+
+    solver = _RecordingSolver()
+    p = p_n.copy()
+    info = project(grid, bcs, vel, rho, p, dt, solver, rtol=rtol, increment=increment, divergence_target=target)
+    calls = solver.calls
+    assert 2 <= len(calls) <= DIVERGENCE_ATTEMPTS
+    assert info.converged and info.max_divergence <= target
+    assert float(np.max(np.abs(_max_div(grid, vel)))) == pytest.approx(info.max_divergence, rel=1e-12)
+    assert info.iterations == sum(c["iterations"] for c in calls) > once.iterations
+    assert calls[0]["iterations"] == once.iterations  # the first attempt is the plain solve
+    assert calls[1]["rtol"] == max(rtol * 0.5 * target / once.max_divergence, 1e-15)
+    if increment:
+        assert all(not c["x0"].any() for c in calls)
+        assert np.array_equal(p[grid.interior()], p_n[grid.interior()] + calls[-1]["p"])  # p^n restored first
+    else:
+        for earlier, later in zip(calls, calls[1:]):
+            assert np.array_equal(later["x0"], earlier["p"])
+    # the last attempt started from u* (restored): repeating it alone gives the same field, bit for bit
+    again_vel, again_p = [vc.copy() for vc in u_star], p_n.copy()
+    if not increment:
+        again_p[grid.interior()] = calls[-2]["p"]
+    project(grid, bcs, again_vel, rho, again_p, dt, make_solver("mgpcg"), rtol=calls[-1]["rtol"],
+            increment=increment)
+    assert all(np.array_equal(a, b) for a, b in zip(again_vel, vel)) and np.array_equal(again_p, p)
+    # a solve that did not converge is not repeated
+    solver = _RecordingSolver()
+    project(grid, bcs, [vc.copy() for vc in u_star], rho, p_n.copy(), dt, solver, rtol=rtol, maxiter=2,
+            increment=increment, divergence_target=target)
+    assert len(solver.calls) == 1 and not solver.calls[0]["converged"]
+
+
+def test_phi_scheme_strategy_is_chosen_once_from_the_numerics():
+    """numerics.phi_scheme names the strategy (one-line error otherwise); the uniform flow of a disk in a
+    periodic box keeps sum(phi) with THINC and with CIP plus the volume correction, not with CIP alone."""
+    from hydroelastic.fluid.cip import ClippedCIP
+    from hydroelastic.fluid.thinc import THINC
+    n = 32
+    grid = StaggeredGrid((n, n), 1.0 / n, dimension=2)
+    P = Periodic()
+    bcs = BoundaryConditions(((P, P), (P, P), (Wall(), Wall())))
+    same = PhaseProperties(1000.0, 0.0)
+
+    def model(**numerics):
+        return Model(grid, bcs, same, same, numerics=Numerics(les=False, compressible_gas=False, **numerics))
+
+    assert type(model().phi_scheme) is ClippedCIP and not model().phi_scheme.volume_correction
+    assert model(phi_volume_correction=True).phi_scheme.volume_correction
+    assert type(model(phi_scheme="thinc").phi_scheme) is THINC
+    with pytest.raises(ValueError) as error:
+        model(phi_scheme="weno")
+    assert str(error.value) == "unknown phi_scheme 'weno'; known: ('cip', 'thinc')"
+
+    drift = {}
+    for label, numerics in {"cip": {}, "cip+correction": {"phi_volume_correction": True},
+                            "thinc": {"phi_scheme": "thinc"}}.items():
+        m = model(**numerics)
+        x, y, _ = grid.mesh()
+        m.phi_liquid[grid.interior()] = ((x - 0.5) ** 2 + (y - 0.5) ** 2 < 0.2 ** 2).astype(float)
+        m.velocity[0][...], m.velocity[1][...] = 1.0, 0.5
+        m.initialise()
+        v0 = m.liquid_volume()
+        for _ in range(20):
+            m.step(0.25 / n)  # CFL 0.25 along x
+        phi = m.phi_liquid[grid.interior()]
+        assert phi.min() >= 0.0 and phi.max() <= 1.0
+        drift[label] = abs(m.liquid_volume() / v0 - 1.0)
+    # measured: CIP alone 4.5e-3, with the correction 2e-16, THINC 2e-16
+    assert drift["cip"] > 1e-3
+    assert drift["cip+correction"] < 1e-13 and drift["thinc"] < 1e-13

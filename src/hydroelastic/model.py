@@ -392,7 +392,7 @@ class Model:
         self.phase_seconds[phase.clock] = self.phase_seconds.get(phase.clock, 0.0) + time.perf_counter() - start
 
     def snapshot_velocity(self) -> list[np.ndarray]:
-        """A copy of the three face-velocity arrays (m/s, with halos); the model is unchanged."""
+        """A copy of the three face-velocity arrays (m/s, with halos). Postcondition: the model unchanged."""
         return [vc.copy() for vc in self.velocity]
 
     def advance_bodies(self, dt: float) -> int:
