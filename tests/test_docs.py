@@ -150,7 +150,7 @@ def test_method_citations_in_src_exist():
     problems = citation_problems(texts)
     assert not problems, "\n".join(problems)
     # one name for the method page: the specification's own file name is not the repository's
-    assert not [name for name, text in texts if "METHOD.md" in text]
+    assert not [name for name, text in texts if "docs/method.md" in text]
 
 
 def test_method_citation_check_catches_a_bad_citation():
