@@ -23,7 +23,7 @@ LAYERS = [
     ("grid", "operators"),
     ("fluid", "solid", "rigid"),
     ("interface", "coupling"),
-    ("model",),
+    ("model", "numerics"),
     ("config", "io"),
     ("cases",),
     ("simulation", "post"),

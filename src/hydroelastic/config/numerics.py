@@ -1,6 +1,6 @@
 """The ``[numerics]`` table of a case: the numerical choices, apart from the physics (SI units).
 
-Each key is also a setting of the Model (``model.Numerics``), built key for key from this table
+Each key is also a setting of the Model (``hydroelastic.numerics.Numerics``), built key for key from this table
 (``cases.builder.model_numerics``), so the schema is the one source of every setting and its default.
 """
 from __future__ import annotations
