@@ -149,8 +149,9 @@ def test_method_citations_in_src_exist():
     assert sum(len(_CITATION.findall(text)) for _, text in texts) > 50
     problems = citation_problems(texts)
     assert not problems, "\n".join(problems)
-    # one name for the method page: the specification's own file name is not the repository's
-    assert not [name for name, text in texts if "docs/method.md" in text]
+    # one name for the method page: the specification's own file name (upper case) is not the repository's
+    other_name = "method.md".upper().replace(".MD", ".md")
+    assert not [name for name, text in texts if other_name in text]
 
 
 def test_method_citation_check_catches_a_bad_citation():
