@@ -1,7 +1,17 @@
-"""Shared test helpers."""
+"""Shared test helpers and the suite-wide Hypothesis profile."""
 from __future__ import annotations
 
 import functools
+
+from hypothesis import settings
+
+# Every property-based test draws the same examples on every run of the same commit: derandomize seeds
+# Hypothesis from each test function, no example database carries failures from one run into the next,
+# and no per-example deadline (a loaded machine must not fail a correct test). Registered and loaded here,
+# before the test modules are imported, so the ``@settings(...)`` of a test (which take their unset
+# values from the loaded profile when they are created) inherit it too; tests/test_suite.py checks that.
+settings.register_profile("hydroelastic", derandomize=True, database=None, deadline=None, print_blob=True)
+settings.load_profile("hydroelastic")
 
 
 @functools.lru_cache(maxsize=None)

@@ -301,13 +301,24 @@ def test_progress_tty_rich_bar_runs():
     assert "t = " in stream.getvalue() and "steps/s" in stream.getvalue()
 
 
-def test_progress_update_is_cheap():
-    with Progress(1.0, enabled=False) as prog:
-        t0 = time.perf_counter()
-        for step in range(100_000):
-            prog.update(step * 1e-5, 1e-5, step)
-        elapsed = time.perf_counter() - t0
-    assert elapsed < 1.0  # < 10 us per call, typically ~0.2 us
+def test_progress_update_between_refreshes_does_no_work(monkeypatch):
+    """The per-step cost is one clock read and one comparison: ``_tick`` (sampling, formatting, output)
+    runs only when a refresh is due. Counted with a simulated clock (2^-10 s per step, exact in binary), not
+    timed: with the display off it runs once (the base sample); as plain lines every 5 s over the 97.7 s of
+    100 000 steps it runs at 0, 5, ..., 95 s (20 times) and writes 19 lines, then the final one."""
+    ticks = []
+    original = Progress._tick
+    monkeypatch.setattr(Progress, "_tick", lambda self, now: (ticks.append(now), original(self, now)))
+    for enabled, expected_ticks, expected_lines in ((False, 1, 0), (True, 20, 19)):
+        ticks.clear()
+        clock = iter(i * 2.0**-10 for i in range(10**6))
+        stream = io.StringIO()
+        with Progress(100.0, enabled=enabled, stream=stream, interval=5.0, clock=lambda: next(clock)) as prog:
+            for step in range(100_000):
+                prog.update(step * 1e-3, 1e-3, step)
+            assert len(ticks) == expected_ticks
+            assert stream.getvalue().count("\n") == expected_lines
+        assert stream.getvalue().count("\n") == expected_lines + enabled  # + the final line
 
 
 def test_format_eta():

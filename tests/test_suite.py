@@ -1,0 +1,30 @@
+"""The suite itself: the same commit gives the same result (no randomness that is not seeded)."""
+from __future__ import annotations
+
+import importlib
+
+import hypothesis
+import pytest
+
+#: every test module with property-based tests
+HYPOTHESIS_MODULES = ["test_config", "test_fuzz", "test_model", "test_rigid", "test_solid"]
+
+
+def test_the_suite_profile_is_loaded():
+    assert hypothesis.settings.default.derandomize is True
+    assert hypothesis.settings.default.database is None
+    assert hypothesis.settings.default.deadline is None
+
+
+@pytest.mark.parametrize("module", HYPOTHESIS_MODULES)
+def test_every_property_test_is_derandomized_without_deadline(module):
+    """Each @given test, including those with their own @settings, draws the same examples on every run
+    and has no per-example time limit (the settings a test runs with are kept on it by Hypothesis)."""
+    mod = importlib.import_module(module)
+    tests = {name: f for name, f in vars(mod).items() if name.startswith("test_") and hypothesis.is_hypothesis_test(f)}
+    assert tests, f"{module} has no property-based test"
+    for name, f in tests.items():
+        used = getattr(f, "_hypothesis_internal_use_settings", hypothesis.settings.default)
+        assert used.derandomize, f"{module}.{name} draws new examples each run"
+        assert used.deadline is None, f"{module}.{name} has a deadline of {used.deadline}"
+        assert used.database is None, f"{module}.{name} replays examples from a database"
