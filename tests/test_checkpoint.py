@@ -1,6 +1,7 @@
 """Checkpoints and exact restart: a stopped and resumed run equals one that was never stopped, bit for bit."""
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -82,29 +83,36 @@ def test_finished_run_extended_equals_a_longer_run(tmp_path):
 
 
 def test_sigterm_writes_a_checkpoint_and_resume_completes(uninterrupted, tmp_path):
-    """A real SIGTERM to `hydroelastic run` at an arbitrary moment: exit 3, then --resume gives the same files."""
+    """A real SIGTERM to `hydroelastic run` at an arbitrary moment: exit 3, then --resume gives the same files.
+
+    The signal goes as soon as the run has written its first rows (its progress, not a wall-clock window),
+    to a run set to end at 2 s that it cannot reach first, so exit 3 is asserted, never skipped. The
+    resumed run ends at 0.06 s (the shared uninterrupted run) or, where the signal was handled later
+    than that, at the next 0.01 s of output after its checkpoint, against a run straight to that time."""
     run_dir = tmp_path / "run"
     cmd = [sys.executable, "-m", "hydroelastic", "run", "dam-break", "--out", str(run_dir), "--quiet"]
-    for o in OVERRIDES + ["time.end=0.6"]:  # long enough to be running when the signal comes
+    for o in OVERRIDES + ["time.end=2.0"]:  # far beyond where it is when the signal comes
         cmd += ["--set", o]
     env = dict(os.environ, NUMBA_NUM_THREADS=os.environ.get("NUMBA_NUM_THREADS", "1"))
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
-    deadline = time.time() + 120
+    t0 = time.monotonic()
     series = run_dir / "series.csv"
-    while time.time() < deadline and (not series.exists() or series.stat().st_size < 2000):
-        time.sleep(0.05)
+    while proc.poll() is None and (not series.exists() or len(series.read_bytes().splitlines()) < 3):
+        assert time.monotonic() - t0 < 300, "the run wrote no series row within 300 s"
+        time.sleep(0.002)
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the run finished before the signal arrived")
+    _, err = proc.communicate(timeout=300)
     assert proc.returncode == 3, err
     assert "--resume" in err
     assert latest_checkpoint(run_dir) is not None
-    if read_checkpoint(latest_checkpoint(run_dir))[0]["time"] > 0.06:
-        pytest.skip("the signal came after t = 0.06 s")
-    # resume only to the uninterrupted run's end time, then compare
-    assert main(["run", "--resume", str(run_dir), "--quiet", "--set", "time.end=0.06"]) == 0
-    assert _outputs(uninterrupted) == _outputs(run_dir)
+    stopped_at = read_checkpoint(latest_checkpoint(run_dir))[0]["time"]
+    if stopped_at < 0.06:
+        end, reference = 0.06, uninterrupted
+    else:
+        end, reference = round(math.floor(stopped_at / 0.01 + 1) * 0.01, 10), tmp_path / "reference"
+        run_case(_case([f"time.end={end}"]), reference, progress=False)
+    assert main(["run", "--resume", str(run_dir), "--quiet", "--set", f"time.end={end}"]) == 0
+    assert _outputs(reference) == _outputs(run_dir)
 
 
 def test_checkpoint_round_trip_keep_and_torn_files(tmp_path):
@@ -175,54 +183,82 @@ def test_restart_with_free_surface_particles_is_bitwise_and_writes_them(tmp_path
     assert b"particles_00000.vtp" in a["fluid.pvd"]
 
 
+def _checkpoint_step(run_dir: Path) -> int:
+    """The step of the newest checkpoint file a run has renamed into place (0 when none)."""
+    names = list_checkpoints(run_dir)
+    return int(names[-1].stem.split("_")[1]) if names else 0
+
+
 def test_sigkill_at_random_moments_always_resumes_exactly(tmp_path):
-    """10 SIGKILLs at random moments, each followed by --resume (or a fresh start when no checkpoint
-    exists yet), in chains that run to the end: every file a kill leaves parses (temporary files are
-    ignored), and each chain's result equals the run that was never stopped, bit for bit."""
+    """SIGKILLs at seeded random moments, each followed by --resume (or a fresh start when no checkpoint
+    exists yet), in 2 chains of up to 3 kills that then run to the end: every file a kill leaves parses
+    (temporary files are ignored), and each chain's result equals the run that was never stopped, bit
+    for bit. A kill moment is set by the run's progress, not by the wall clock: the process is killed
+    a seeded 0-50 ms after its newest checkpoint reaches a seeded step (between 7 and 80 % of the run,
+    drawn anew for each kill), so every kill lands inside the run after a new checkpoint on any machine
+    (a slow one only waits longer) and the number of attempts is fixed (3 kills + 1 resume per chain);
+    each attempt has a 300 s limit that fails the test instead of looping."""
     import random
+    import shutil
     import xml.etree.ElementTree as ET
 
     from hydroelastic.io.series import read_series
     from hydroelastic.io.vtk import read_vti
 
+    chains, kills_per_chain, every, limit = 2, 3, 7, 300.0
     rng = random.Random(1234)
     run_dir, reference = tmp_path / "run", tmp_path / "reference"
     longer = ["grid.dx=0.0028575", "time.end=0.15"]  # ~500 steps of 120 x 60: the kills land in the run
-    run_case(_case(longer), reference, progress=False)
+    total_steps = run_case(_case(longer), reference, progress=False)["steps"]
     sets = []
-    for o in OVERRIDES + longer + ["output.checkpoint_steps=7"]:
+    for o in OVERRIDES + longer + [f"output.checkpoint_steps={every}"]:
         sets += ["--set", o]
     fresh = [sys.executable, "-m", "hydroelastic", "run", "dam-break", "--out", str(run_dir), "--quiet"] + sets
     resume = [sys.executable, "-m", "hydroelastic", "run", "--resume", str(run_dir), "--quiet"]
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
-    import shutil
-    kills, chains = 0, 0
-    while kills < 10:  # chains of kill + resume until the run completes; 10 kills over all chains
-        chains += 1
+
+    def start():
+        return subprocess.Popen(resume if latest_checkpoint(run_dir) is not None else fresh,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+
+    def check_leftovers():
+        """What a kill leaves: complete files, or temporary ones that resume ignores."""
+        if (run_dir / "series.csv").exists():
+            read_series(run_dir / "series.csv")
+        if (run_dir / "fields" / "fluid.pvd").exists():
+            ET.parse(run_dir / "fields" / "fluid.pvd")
+        for vti in (run_dir / "fields").glob("*.vti") if (run_dir / "fields").exists() else []:
+            read_vti(vti)
+
+    for chain in range(1, chains + 1):
         shutil.rmtree(run_dir, ignore_errors=True)
-        patience = 0.0  # s added to the kill window while kills land before any new checkpoint
-        while True:
-            before = latest_checkpoint(run_dir)
-            cmd = resume if before is not None else fresh
-            proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+        kills = 0
+        for _ in range(kills_per_chain):
+            target = max(_checkpoint_step(run_dir) + every, rng.randrange(every, int(0.8 * total_steps)))
+            delay = rng.uniform(0.0, 0.05)
+            proc = start()
+            t0 = time.monotonic()
+            while proc.poll() is None and _checkpoint_step(run_dir) < target:
+                assert time.monotonic() - t0 < limit, f"no checkpoint at step {target} within {limit} s"
+                time.sleep(0.002)
+            time.sleep(delay)
+            if proc.poll() is None:
+                proc.kill()
+                kills += 1
+            proc.wait()
+            if proc.returncode == 0:  # it finished before the kill: the chain is complete
+                break
+            assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
+            check_leftovers()
+        else:
+            proc = start()
             try:
-                proc.wait(timeout=rng.uniform(0.5, 3.0) + patience)
+                proc.wait(timeout=limit)
             except subprocess.TimeoutExpired:
                 proc.kill()
-                proc.wait()
-                kills += 1
-                # on a slow machine start-up alone can outlast the window: widen it until a kill
-                # lands after a new checkpoint, so every chain reaches its end
-                patience = 0.0 if latest_checkpoint(run_dir) != before else patience + 1.0
-            else:
-                assert proc.returncode == 0, proc.stderr.read().decode()
-                break
-            # what a kill leaves: complete files, or temporary ones that resume ignores
-            if (run_dir / "series.csv").exists():
-                read_series(run_dir / "series.csv")
-            if (run_dir / "fields" / "fluid.pvd").exists():
-                ET.parse(run_dir / "fields" / "fluid.pvd")
-            for vti in (run_dir / "fields").glob("*.vti") if (run_dir / "fields").exists() else []:
-                read_vti(vti)
-        assert _outputs(reference) == _outputs(run_dir), f"chain {chains} differs after its kills"
-    assert kills >= 10
+                pytest.fail(f"chain {chain}: the resumed run did not finish within {limit} s")
+            assert proc.returncode == 0, proc.stderr.read().decode()
+        # the first kill waits for a checkpoint at most 80 % into the run, so it lands unless the run's
+        # last 20 % (about 100 steps) takes under 50 ms
+        assert kills >= 1, f"chain {chain}: the run finished before its first kill"
+        assert _outputs(reference) == _outputs(run_dir), f"chain {chain} differs after its {kills} kills"
