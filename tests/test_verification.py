@@ -1,6 +1,7 @@
 """The quick versions of every registered verification problem pass (the suite's coarse validation).
 
-Parametrised over the registry, so a new problem is run here as soon as it is registered.
+Parametrised over the expected problem names (EXPECTED, checked against the registry), so a problem
+that fails to import or is dropped fails here, and one that is added must be listed.
 Each metric carries its own reference and tolerance, stated where the problem is defined
 (``src/hydroelastic/verification/``) with its source: Ghia et al. (1982) for the cavity,
 the exact Taylor-Green decay, rho g h for the hydrostatic tank, exact translation for CIP.
@@ -12,35 +13,66 @@ import math
 import pytest
 from conftest import quick_result
 
-from hydroelastic.verification import PROBLEMS
+from hydroelastic.verification import IMPORT_ERRORS, PROBLEMS
+
+#: every problem the package must register, listed here by hand: a problem module that fails to import
+#: (recorded in IMPORT_ERRORS, left out of PROBLEMS) or a problem that is dropped fails the registry test,
+#: and its quick run below fails with a KeyError instead of silently leaving the parametrisation
+EXPECTED = {
+    "buoyancy", "channel-flow", "cip-advection", "colliding-rings", "cylinder-slamming", "dam-break",
+    "dam-break-3d", "deformation-3d", "elastic-ring-wet", "floating-box", "hydrostatic", "lid-driven-cavity",
+    "oscillating-plate", "plastic-bar", "rigid-body", "rigid-frame", "ring-in-air", "ring-vibration",
+    "single-vortex", "taylor-green", "wedge-slamming", "zalesak",
+}
 
 # cip-advection is run (and its numbers asserted one by one) in tests/test_cip.py
-NAMES = sorted(n for n in PROBLEMS if n != "cip-advection")
+NAMES = sorted(EXPECTED - {"cip-advection"})
 
-#: problems whose issue targets are not all met yet: each stays here, strict, until it passes
-NOT_YET = {
-    "zalesak": "issue 3: CIP shape error with particles only 1.5x smaller (target 2x): the slot's inner corners; "
-               "area and THINC metrics pass",
-    "cylinder-slamming": "issue 5: C_s follows Campbell & Weynberg near s/R = 0.15 but runs 40-70 % above it at "
-                         "s/R 0.2-0.4 (target 25 %); 2D theory (MLM) itself lies 22-37 % above that curve at "
-                         "s/R 0.1-0.25",
+#: (problem, metric) of the quick runs that do not meet their target yet, with the issue that tracks them.
+#: Only these are expected to fail, each strictly (it fails the suite once it passes, to be taken off
+#: this list); every other metric of the same problem must pass, and a crash fails the problem's test.
+KNOWN_FAILING = {
+    ("zalesak", "100_shape_error_ratio"):
+        "issue 3: CIP shape error with particles only 1.5x smaller (target 2x): the slot's inner corners",
+    ("cylinder-slamming", "R10_compressible_max_deviation"):
+        "issue 5: C_s follows Campbell & Weynberg near s/R = 0.15 but runs 40-70 % above it at s/R 0.2-0.4 "
+        "(target 25 %); 2D theory (MLM) itself lies 22-37 % above that curve at s/R 0.1-0.25",
+    ("cylinder-slamming", "R10_compressible_mlm_max_deviation"):
+        "issue 5: at R/dx = 10 the binned C_s is -27 / +28 % from the modified Logvinovich model at "
+        "s/R = 0.15 / 0.25 (R/dx = 20 is within 13 %)",
 }
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=NOT_YET[n]))
-                                  if n in NOT_YET else n for n in NAMES])
+def test_every_problem_module_imports_and_every_problem_is_registered():
+    assert IMPORT_ERRORS == {}, f"verification modules that fail to import: {IMPORT_ERRORS}"
+    assert set(PROBLEMS) - EXPECTED == set(), "registered but not in EXPECTED: add them here"
+    assert EXPECTED - set(PROBLEMS) == set(), "expected but not registered"
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_quick_verification_passes(name, tmp_path):
     problem = PROBLEMS[name]
     result = quick_result(name)
     assert result.metrics, f"{name} measured nothing"
     for key, metric in result.metrics.items():
         assert math.isfinite(metric.value), f"{name}: {key} is not finite"
-    failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed}
+    known = {k for n, k in KNOWN_FAILING if n == name}
+    assert known <= set(result.metrics), f"{name}: known-failing metrics no longer measured: {known - set(result.metrics)}"
+    failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed and k not in known}
     assert not failed, f"{name}: {failed}"
     if problem.plot is not None:
         png = tmp_path / f"{name}.png"
         problem.plot(result, str(png))
         assert png.stat().st_size > 10_000  # a real figure, not an empty canvas
+
+
+@pytest.mark.parametrize("name, key", [pytest.param(n, k, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                                  reason=why))
+                                       for (n, k), why in sorted(KNOWN_FAILING.items())])
+def test_known_failing_metric(name, key):
+    """Expected to fail by its assertion only (an exception from the run is a failure), strictly."""
+    metric = quick_result(name).metrics[key]
+    assert metric.passed, f"{name}: {key} = {metric.value:.4g} (tolerance {metric.tolerance})"
 
 
 def test_slamming_cylinder_gives_the_water_the_added_mass_of_2d_theory():
