@@ -673,3 +673,25 @@ def test_the_dominant_strain_frequency_is_the_ringing_not_the_slow_deflection():
     strains[0] = 0.0  # impact at the first sample
     spectrum = strain_spectrum(t, strains)
     assert spectrum["dominant_hz"] == pytest.approx(290.0, rel=0.02)
+
+
+def test_floating_box_equilibrium_fit_recovers_the_level_or_fails_loudly(monkeypatch):
+    """verification.coupling.equilibrium: the c of c + a exp(-b t) cos(w t + p) from noise-free samples of
+    it (to 1e-8 of the level: least squares on exact data, stopped by curve_fit's tolerances), and a
+    RuntimeError, never the biased plain mean, where the fit does not converge or settles outside the data."""
+    import scipy.optimize
+
+    from hydroelastic.verification.coupling import equilibrium
+    t = np.linspace(0.0, 1.3, 400)  # 2.6 periods of 2 Hz: the plain mean is off by the part period
+    x = 0.05 - 0.01 * np.exp(-0.8 * t) * np.cos(4 * np.pi * t + 0.3)
+    assert abs(np.mean(x) - 0.05) > 1e-4
+    assert equilibrium(t, x) == pytest.approx(0.05, rel=1e-8)
+
+    def no_convergence(*args, **kwargs):
+        raise RuntimeError("Optimal parameters not found: maxfev exceeded")
+    monkeypatch.setattr(scipy.optimize, "curve_fit", no_convergence)
+    with pytest.raises(RuntimeError, match="did not converge"):
+        equilibrium(t, x)
+    monkeypatch.setattr(scipy.optimize, "curve_fit", lambda *a, **k: (np.array([0.2, 0, 0, 1, 0]), None))
+    with pytest.raises(RuntimeError, match="outside the range"):
+        equilibrium(t, x)

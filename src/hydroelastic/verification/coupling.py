@@ -256,7 +256,8 @@ def equilibrium(t: np.ndarray, x: np.ndarray) -> float:
     """The level a damped oscillation x(t) settles at: c of a fit c + a exp(-b t) cos(w t + p) (units of x).
 
     The heave of a floating box is lightly damped (radiation only): a plain time average over
-    a run of a few periods is biased by the part period it ends on.
+    a run of a few periods is biased by the part period it ends on, so a fit that does not converge,
+    or settles outside the range the oscillation swept, raises RuntimeError instead of falling back to it.
     """
     from scipy.optimize import curve_fit
     mean = float(np.mean(x))
@@ -269,9 +270,14 @@ def equilibrium(t: np.ndarray, x: np.ndarray) -> float:
 
     try:
         params, _ = curve_fit(model, t, x, p0=[mean, -amp, 0.1, w0, 0.0], maxfev=20000)
-    except RuntimeError:
-        return mean
-    return float(params[0])
+    except RuntimeError as exc:
+        raise RuntimeError(f"the fit of the damped oscillation did not converge ({exc}); the plain mean "
+                           f"{mean:.6g} would be biased by the part period the run ends on") from exc
+    level = float(params[0])
+    if not np.min(x) <= level <= np.max(x):
+        raise RuntimeError(f"the fitted equilibrium {level:.6g} lies outside the range the oscillation swept "
+                           f"[{np.min(x):.6g}, {np.max(x):.6g}]: the fit failed")
+    return level
 
 
 def plot_floating(result: VerificationResult, path: str) -> None:
