@@ -212,8 +212,11 @@ def taylor_green(quick: bool) -> VerificationResult:
     # stated, not gated tightly: the fractional step (explicit advection and viscosity, then
     # projection) is first order in time
     result.metrics["temporal_order"] = Metric(torder, 1.0, 0.25, kind="abs")
-    result.metrics["time_step_limited_order"] = Metric(cfl_order, 1.0, 0.5, kind="min",
-                                                       note="dt = min(CFL 0.2, 0.2 dx^2/nu): refined with the grid")
+    # dt = min(CFL 0.2 dx, 0.2 dx^2 / nu): at nu = 0.5 the viscous limit binds on every grid here
+    # (0.2 dx^2 / nu < 0.2 dx for dx < 2 pi / 16 ... at 16 cells 0.062 < 0.079), so dt falls as dx^2
+    # and the first-order time error with it: the whole error is O(dx^2), order 2 +- 0.25 as in space
+    result.metrics["time_step_limited_order"] = Metric(cfl_order, 2.0, 0.25, kind="abs",
+                                                       note="dt = min(CFL 0.2, 0.2 dx^2/nu) ~ dx^2: order 2")
     result.data.update({"n": ns, "spatial_error": spatial, "spatial_order": order, "cfl_error": at_cfl,
                         "cfl_order": cfl_order, "cfl": cfl, "dt": dts, "temporal_change": change,
                         "temporal_order": torder, "n_time": n_time})
@@ -248,7 +251,7 @@ def hydrostatic_model(n: int, dimension: int) -> tuple[Model, float, float]:
 
 @register("hydrostatic", "water under air (1000:1) at rest for 1 s: spurious velocity and bottom pressure, 2D/3D")
 def hydrostatic(quick: bool) -> VerificationResult:
-    """Still water under air: max spurious speed <= 1e-5 m/s and bottom pressure within 0.1 % of rho g h."""
+    """Still water under air: spurious speed <= poisson_rtol g t and bottom pressure rho g h to 4 n eps."""
     result = VerificationResult("hydrostatic")
     plan = [(40, 2, 0.2), (16, 3, 0.1)] if quick else [(100, 2, 1.0), (32, 3, 1.0)]
     for n, dim, t_end in plan:
@@ -267,8 +270,17 @@ def hydrostatic(quick: bool) -> VerificationResult:
         p_floor = p_row + 1000.0 * 9.81 * 0.5 * g.dx
         exact = 1000.0 * 9.81 * depth + 1.2 * 9.81 * (height - depth)
         tag = f"{dim}D_{n}"
-        result.metrics[f"{tag}_max_spurious_speed"] = Metric(umax, 0.0, 1e-5, kind="max", unit="m/s")
-        result.metrics[f"{tag}_bottom_pressure_rel_error"] = Metric(abs(p_floor - exact) / exact, 0.0, 1e-3,
-                                                                    kind="max")
+        # the pressure gradient balances gravity to the Poisson solve's tolerance: a step leaves at most
+        # poisson_rtol of the velocity g dt it removes, so over t_end at most poisson_rtol g t_end
+        # (2e-8 m/s quick, 1e-7 full); a discretely unbalanced scheme leaves currents many orders above
+        speed_bound = model.numerics.poisson_rtol * 9.81 * t_end
+        result.metrics[f"{tag}_max_spurious_speed"] = Metric(umax, 0.0, speed_bound, kind="max", unit="m/s")
+        # the hydrostatic column is a sum over the n cells below the surface: round-off of a recursive
+        # sum of n terms (each a product and an add) is at most about 2 n eps; 4 n eps stated, while an
+        # inconsistent density or gravity average at the interface errs by O(dx) (1e-2 here)
+        rows = g.cells[vert]
+        result.metrics[f"{tag}_bottom_pressure_rel_error"] = Metric(
+            abs(p_floor - exact) / exact, 0.0, 4 * rows * float(np.finfo(float).eps), kind="max",
+            note=f"4 n eps, n = {rows} cells high")
         result.notes.append(f"{dim}D {g.cells}: bottom {p_floor:.3f} Pa vs {exact:.3f} Pa, {model.step_count} steps")
     return result

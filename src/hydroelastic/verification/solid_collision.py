@@ -23,7 +23,8 @@ The two rings are one particle set with no contact algorithm: across the gap the
 through the SPH sums, as in the papers. Measured:
 
 - ``rebound``: both rings leave with their velocities reversed (the post-collision centre
-  velocity of each ring, divided by -v, must be positive: a restitution coefficient);
+  velocity of each ring, divided by -v, must be positive: a restitution coefficient), and no
+  faster than they came (at most 1: energy conservation);
 - ``min_pair_distance``: the closest pair over the whole run in units of the initial spacing
   (no tensile clumping: above 1/2);
 - ``momentum``: the total linear momentum drift relative to sum m |v|: 1e-10;
@@ -153,7 +154,9 @@ def colliding_rings(quick: bool) -> VerificationResult:
     result = VerificationResult("colliding-rings")
     run = run_rings(4 if quick else 8)
     sep = run["separation"]
-    result.metrics["rebound"] = Metric(run["restitution"], None, 0.0, kind="min",
+    # a restitution coefficient lies in [0, 1]: above 0 the rings bounce apart rather than stick, and by
+    # energy conservation the rings' translational energy after, e^2 of the initial, cannot exceed it
+    result.metrics["rebound"] = Metric(run["restitution"], None, (0.0, 1.0), kind="range",
                                        note="mean velocity of each ring after the collision / -v")
     result.metrics["min_pair_distance"] = Metric(run["min_pair"], None, 0.5, kind="min", unit="spacings")
     result.metrics["momentum"] = Metric(run["momentum_drift"], 0.0, 1e-10, kind="max",
