@@ -1,0 +1,59 @@
+"""The full-resolution verification problems as tests, marked ``slow``: excluded from the default run,
+all of them run by ``python -m pytest -m slow`` (about 75 minutes on 2 cores; cylinder-slamming alone
+takes about 40). Same rules as the quick run (tests/test_verification.py): every metric passes except
+those listed below, each expected to fail strictly and by its assertion only.
+"""
+from __future__ import annotations
+
+import functools
+import math
+
+import pytest
+from test_verification import EXPECTED
+
+from hydroelastic.verification import PROBLEMS
+
+pytestmark = pytest.mark.slow
+
+#: (problem, metric) of the full runs that do not meet their target yet (docs/verification.md, run of
+#: 2026-12-20), with the issue or section that tracks them
+KNOWN_FAILING = {
+    **{("cylinder-slamming", m): "issue 5: binned C_s beyond 25 % of Campbell & Weynberg at s/R 0.2-0.4"
+       for m in ("R20_compressible_max_deviation", "R20_incompressible_max_deviation",
+                 "R40_compressible_max_deviation", "R40_incompressible_max_deviation")},
+    **{("cylinder-slamming", m): "issue 5: beyond 25 % of the modified Logvinovich model at R/dx = 40"
+       for m in ("R40_compressible_mlm_max_deviation", "R40_incompressible_mlm_max_deviation")},
+    **{("ring-in-air", m): "the ring's ringing in air keeps 67-80 % of its amplitude (target 90 %)"
+       for m in ("air_8_footprint_incompressible_amplitude_kept", "air_8_amplitude_kept", "air_32_amplitude_kept",
+                 "air-incompressible_8_amplitude_kept")},
+    **{("dam-break", m): "the front with particles at T = 1.5 is +15.1 % ahead of Martin & Moyce (band +15 %)"
+       for m in ("40_per_a_particles_cip_front_T1.5", "40_per_a_particles_thinc_front_T1.5")},
+    **{("zalesak", m): "issue 3: CIP shape error with particles only 1.3-1.5x smaller (target 2x)"
+       for m in ("100_shape_error_ratio", "200_shape_error_ratio")},
+}
+
+
+@functools.lru_cache(maxsize=None)
+def full_result(name: str):
+    """The full verification result of problem ``name``, run once per session (treat as read-only)."""
+    return PROBLEMS[name].run(False)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_full_verification_passes(name):
+    result = full_result(name)
+    assert result.metrics, f"{name} measured nothing"
+    for key, metric in result.metrics.items():
+        assert math.isfinite(metric.value), f"{name}: {key} is not finite"
+    known = {k for n, k in KNOWN_FAILING if n == name}
+    assert known <= set(result.metrics), f"{name}: known-failing metrics no longer measured: {known - set(result.metrics)}"
+    failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed and k not in known}
+    assert not failed, f"{name}: {failed}"
+
+
+@pytest.mark.parametrize("name, key", [pytest.param(n, k, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
+                                                                                  reason=why))
+                                       for (n, k), why in sorted(KNOWN_FAILING.items())])
+def test_known_failing_full_metric(name, key):
+    metric = full_result(name).metrics[key]
+    assert metric.passed, f"{name}: {key} = {metric.value:.4g} (tolerance {metric.tolerance})"
