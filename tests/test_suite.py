@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import importlib
+import os
 
 import hypothesis
 import pytest
@@ -20,6 +21,8 @@ def test_the_suite_profile_is_loaded():
 def test_every_property_test_is_derandomized_without_deadline(module):
     """Each @given test, including those with their own @settings, draws the same examples on every run
     and has no per-example time limit (the settings a test runs with are kept on it by Hypothesis)."""
+    if module == "test_fuzz" and int(os.environ.get("HYDROELASTIC_FUZZ_EXAMPLES", "0")):
+        pytest.skip("HYDROELASTIC_FUZZ_EXAMPLES asks for long fuzzing with fresh examples (tests/test_fuzz.py)")
     mod = importlib.import_module(module)
     tests = {name: f for name, f in vars(mod).items() if name.startswith("test_") and hypothesis.is_hypothesis_test(f)}
     assert tests, f"{module} has no property-based test"
