@@ -36,7 +36,8 @@ def _inside(grid, rng, count):
     return lo + (hi - lo) * rng.uniform(0.05, 0.95, (count, grid.dimension))
 
 
-@pytest.mark.parametrize("dim, location", [(2, loc) for loc in (CENTRE, *FACES[:2])] + [(3, loc) for loc in (CENTRE, *FACES)])
+@pytest.mark.parametrize("dim, location", [(2, loc) for loc in (CENTRE, *FACES[:2])]
+                         + [(3, loc) for loc in (CENTRE, *FACES)])
 def test_sampling_is_exact_for_multilinear_fields(dim, location):
     grid = _grid(dim)
     f = (lambda x, y, z: 1.5 + 2.0 * x - 3.0 * y + 0.7 * x * y) if dim == 2 else \

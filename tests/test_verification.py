@@ -57,7 +57,8 @@ def test_quick_verification_passes(name, tmp_path):
     for key, metric in result.metrics.items():
         assert math.isfinite(metric.value), f"{name}: {key} is not finite"
     known = {k for n, k in KNOWN_FAILING if n == name}
-    assert known <= set(result.metrics), f"{name}: known-failing metrics no longer measured: {known - set(result.metrics)}"
+    missing = known - set(result.metrics)
+    assert not missing, f"{name}: known-failing metrics no longer measured: {missing}"
     failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed and k not in known}
     assert not failed, f"{name}: {failed}"
     if problem.plot is not None:

@@ -67,8 +67,11 @@ def _polynomial_case(dim, n):
     a, b, q, (m0, m), (r0, r) = _quadratic(dim)
 
     def u(c):
-        return lambda x, y, z: (a[c] + b[c, 0] * x + b[c, 1] * y + b[c, 2] * z
-                                + sum(q[c, i, j] * p * s for i, p in enumerate((x, y, z)) for j, s in enumerate((x, y, z))))
+        def field(x, y, z):
+            pos = (x, y, z)
+            return (a[c] + b[c, 0] * x + b[c, 1] * y + b[c, 2] * z
+                    + sum(q[c, i, j] * pos[i] * pos[j] for i in range(3) for j in range(3)))
+        return field
 
     def lin(c0, cv):
         return lambda x, y, z: c0 + cv[0] * x + cv[1] * y + cv[2] * z
