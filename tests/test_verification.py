@@ -79,7 +79,7 @@ def test_known_failing_metric(name, key):
 def test_slamming_cylinder_gives_the_water_the_added_mass_of_2d_theory():
     # the part of cylinder-slamming that holds while its Campbell & Weynberg band does not (issue 5):
     # the integral of C_s up to s/R = 0.3 is the added mass (F = V^2 dm_a/ds at constant V), within
-    # 10 % of the modified Logvinovich model's 0.928 (regression bound of verification/coupling.py)
+    # 10 % of the modified Logvinovich model's 0.928 (regression bound of verification/cylinder_slamming.py)
     metric = quick_result("cylinder-slamming").metrics["R10_compressible_added_mass_mlm_deviation"]
     assert metric.tolerance == 0.10
     assert metric.value <= metric.tolerance

@@ -3,7 +3,7 @@
 Two parts (``--part air``, ``--part entry``, default both); results under
 ``validation/results/ring-coupling/`` (``air.json``, ``entry.json``, ``entry_gauge1.png``).
 
-* **air** (``hydroelastic.verification.coupling.pvc_ring_mode``, the ``ring-in-air`` problem's
+* **air** (``hydroelastic.verification.ring_coupling.pvc_ring_mode``, the ``ring-in-air`` problem's
   runs): the ring of ``cylinder-entry`` (R = 0.0675 m mid-wall, h = 15 mm, PVC, SPH spacing 3 mm)
   started in its n = 2 mode (radial speed 0.05 m/s cos 2 theta), six in-vacuo periods: alone
   (the SPH solid, no grid), and on the quick preset's 6 mm grid filled with air, compressible
@@ -37,7 +37,7 @@ OUT = pathlib.Path(__file__).resolve().parent / "results" / "ring-coupling"
 
 def part_air() -> list[dict]:
     """The ring in vacuo and in air on the grid; prints and returns the rows."""
-    from hydroelastic.verification.coupling import pvc_ring_mode
+    from hydroelastic.verification.ring_coupling import pvc_ring_mode
     keep = ("medium", "steps_per_period", "frequency_hz", "amplitude_kept")
     rows = [pvc_ring_mode("vacuum", 32)]
     f0 = rows[0]["frequency_hz"]

@@ -1,6 +1,6 @@
 """How the slamming cylinder's force depends on the set-up: tank size, time step, the body's density.
 
-The ``cylinder-slamming`` problem's run (``hydroelastic.verification.coupling.slam``: a rigid
+The ``cylinder-slamming`` problem's run (``hydroelastic.verification.cylinder_slamming.slam``: a rigid
 cylinder, D = 0.1 m, driven into still water at 2.8 m/s from one cell above it, the gas
 incompressible) at R/dx = 20 to s/R = 0.42, varied one thing at a time from the problem's own
 set-up (``SLAM_TANK``: 12 R deep, 24 R wide; 1000 kg/m^3; CFL 0.25):
@@ -30,7 +30,7 @@ R = 0.05  # m, the cylinder's radius
 
 def variants() -> list[tuple[str, dict]]:
     """(label, keyword arguments of ``slam``) for each run of the study."""
-    from hydroelastic.verification.coupling import SLAM_TANK
+    from hydroelastic.verification.cylinder_slamming import SLAM_TANK
     depth, width, height = SLAM_TANK
 
     def tank(w: float, d: float) -> tuple[float, float, float]:
@@ -49,7 +49,7 @@ def variants() -> list[tuple[str, dict]]:
 def main() -> None:
     """Run every variant, write study.csv and study.png, print the table."""
     from hydroelastic.post.plotting import pyplot
-    from hydroelastic.verification.coupling import _cell_bins, binned, plot_slamming_references, slam
+    from hydroelastic.verification.cylinder_slamming import _cell_bins, binned, plot_slamming_references, slam
     from hydroelastic.verification.coupling_setup import campbell_weynberg
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])

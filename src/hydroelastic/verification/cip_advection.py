@@ -12,7 +12,7 @@ import numpy as np
 
 from ..backend import FLOAT
 from ..fluid.cip import central_gradient, cip_advect
-from ..post.figures import pyplot
+from ..post.plotting import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 #: Halo width of the CIP stencils in x, y (and z in 3D).

@@ -12,7 +12,7 @@ import numpy as np
 from scipy.special import ellipk
 
 from ..rigid import RigidBody, quaternion as quat, rigid_fit
-from ..post.figures import pyplot
+from ..post.plotting import pyplot
 from .base import Metric, VerificationResult, fitted_order, register
 
 #: Principal moments (kg m^2) of the torque-free body: I1 < I2 < I3, the intermediate axis unstable.

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..post.figures import pyplot
+from ..post.plotting import pyplot
 from ..solid import Material, ParticleSet, SPHSolid, annulus, neighbour_list
 from .base import Metric, VerificationResult, register
 

@@ -39,10 +39,10 @@ import math
 import numpy as np
 from scipy import integrate, optimize
 
-from ..post.figures import pyplot
+from ..post.plotting import pyplot
 from ..solid import shapes
 from .base import Metric, VerificationResult, progress, register
-from .coupling import DRIVEN_SPACING, SLAM_SPEED, SLAM_TANK, driven_body, driven_forces
+from .cylinder_slamming import DRIVEN_SPACING, SLAM_SPEED, SLAM_TANK, driven_body, driven_forces
 from .coupling_setup import G
 
 HALF_BREADTH = 0.1   # m, B: the wedge's half-breadth at the knuckles

@@ -16,7 +16,8 @@ out of b and returns the zero-mean solution.
 from __future__ import annotations
 
 from ...backend import kernels_cached
-from .multigrid import MGPCGSolver, colour_pass
+from .multigrid import MGPCGSolver
+from .multigrid_levels import colour_pass
 from .operator import apply_operator, assemble_matrix
 from .pyamg_solver import PyAMGSolver
 from .solver import PoissonSolver, SolveInfo
