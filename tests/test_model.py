@@ -476,6 +476,46 @@ def test_step_runs_the_planned_phases_in_the_documented_order(particles, body, e
     assert report.substeps == (1 if body else 0)
 
 
+KINEMATIC_PHASES = ["flow_velocity(at=0.0)", "flow_velocity(at=1.0)", "prescribe_velocity", "advect_liquid_fraction",
+                    "correct_by_particles"]
+
+
+def _documented_kinematic_phases() -> list[str]:
+    """The first column of docs/architecture.md's table of the kinematic mode's step."""
+    from pathlib import Path
+    text = (Path(__file__).resolve().parents[1] / "docs" / "architecture.md").read_text()
+    table = text[text.index("In kinematic mode"):].split("\n\n")[1]
+    return [line.split("|")[1].strip().strip("`") for line in table.splitlines()[2:]]
+
+
+@pytest.mark.parametrize("particles", [False, True], ids=["phi-only", "particles"])
+def test_kinematic_mode_plans_only_the_carrying_phases(particles):
+    """Model.prescribed_flow: the step carries phi (and the particles) in the flow at (step + at) dt, u set to the
+    mid-step flow; no momentum, pressure or bodies; the docs' table of the kinematic step lists the phases in order."""
+    from hydroelastic.verification.interface import VORTEX, face_velocity, initial_phi, kinematic_model
+    grid = StaggeredGrid((16, 16, 1), 1.0 / 16, dimension=2)
+    asked = []
+
+    def flow(step, dt, at):
+        asked.append((step, at))
+        return face_velocity(grid, VORTEX, step * dt + at * dt)
+
+    model = kinematic_model(grid, initial_phi(grid, VORTEX), flow, particles=particles)
+    expected = KINEMATIC_PHASES if particles else ["prescribe_velocity", "advect_liquid_fraction"]
+    assert [p.label for p in model.phases] == expected
+    assert _documented_kinematic_phases() == KINEMATIC_PHASES
+    before = model.phi_liquid.copy()
+    for _ in range(3):
+        report = model.step(0.01)
+    assert sorted(set(at for _, at in asked)) == ([0.0, 0.5, 1.0] if particles else [0.5])
+    assert asked[-1][0] == 2
+    mid = face_velocity(grid, VORTEX, 2 * 0.01 + 0.5 * 0.01)
+    assert all(np.array_equal(model.velocity[c], mid[c]) for c in range(3))
+    assert not np.array_equal(model.phi_liquid, before)
+    assert report.projection is None and np.all(model.pressure == 0.0)
+    assert set(model.phase_seconds) == ({"advection", "interface"} if particles else {"advection"})
+
+
 def test_a_case_without_fluid_plans_only_the_bodies():
     """Model.fluid False: the bodies advance in vacuum (falling freely) and phi_3 follows them; no pressure solve."""
     from hydroelastic.solid import shapes

@@ -6,7 +6,8 @@ free-surface particles' correction (M2), phi_3 from the bodies' SPH particles
 no-slip blend of the bodies' velocity (M4), the pressure equation M5 and the
 projection, the bodies' load (M12) and motion over the step (SPH sub-steps or
 Newton-Euler), then Yabe's update of the carried CIP gradients. A case without
-fluids runs only the bodies (:meth:`Model.plan_phases`).
+fluids runs only the bodies (:meth:`Model.plan_phases`); a Model given a
+``prescribed_flow`` (kinematic mode) only carries phi, and its particles, in that flow.
 """
 from __future__ import annotations
 
@@ -64,6 +65,7 @@ class StepReport:
     dt: float = 0.0
     projection: ProjectionInfo | None = None
     substeps: int = 0  # solid sub-steps M inside this fluid step (largest over the bodies)
+    particle_volume: float = 0.0  # net volume (m^d) the particles' correction M2 changed phi by
 
 
 class Model:
@@ -100,6 +102,14 @@ class Model:
         self.solid_density = grid.zeros()  # rho_3 (kg/m^3) of the bodies' particles where phi_3 > 0
         self.phase_seconds: dict[str, float] = {}  # wall seconds spent in each phase of step(), summed
         self.fluid = True  # False: a solid-only case, the bodies move in vacuum and no fluid is solved
+        #: kinematic mode (None: off): a callable (step, dt, at) -> the face velocities [u, v, w] (m/s, whole
+        #: storage arrays, halos included) at t = (step + at) dt of a run of fixed steps dt from t = 0; the
+        #: step then only carries phi (and the particles) in it: no momentum, pressure or bodies. Set
+        #: before the first step. (Asked by step number: the reference drivers' times, not a sum of steps.)
+        self.prescribed_flow = None
+        #: the form of M2 the particles' correction takes (interface.correct_liquid_fraction's ``method``):
+        #: "distance"; the study-only "kernel" (verification/interface.py) has no case key
+        self.correction_method = "distance"
         self._advecting = [[grid.zeros(f) for _ in range(3)] for f in FACES + (CENTRE,)]
         self._phases: tuple[Phase, ...] | None = None  # plan_phases(), at the first step
 
@@ -274,18 +284,31 @@ class Model:
         A case without fluid moves only its bodies. Otherwise the free-surface particles' phases
         come with ``numerics.free_surface_particles``, the bodies' phases with bodies (the
         projection then solves for the pressure increment), and M4 after the solid moved with
-        ``numerics.body_velocity_after_step``. A new phase is one line here.
+        ``numerics.body_velocity_after_step``. In kinematic mode (:attr:`prescribed_flow`) phi
+        and the particles are carried in the prescribed flow: u(t + dt/2) for phi, the RK4 of
+        the particles through u(t), u(t + dt/2), u(t + dt). A new phase is one line here.
         """
         if not self.fluid:
             return (Phase("advance_bodies", "solid", ("dt",), "substeps"),                  # 7-8, no fluid load
                     Phase("update_solid_fraction", "coupling"))                             # 2: phi_3 (M2)
         particles, bodies = self.particles is not None, bool(self.bodies)
+        if self.prescribed_flow is not None:
+            plan = (
+                (particles, Phase("flow_velocity", "advection", ("dt",), "start_velocity", {"at": 0.0})),  # u(t)
+                (particles, Phase("flow_velocity", "advection", ("dt",), "end_velocity", {"at": 1.0})),  # u(t + dt)
+                (True, Phase("prescribe_velocity", "advection", ("dt",), "mid_velocity")),  # u = u(t + dt/2)
+                (True, Phase("advect_liquid_fraction", "advection", ("dt",))),              # 1: phi (M3)
+                (particles, Phase("correct_by_particles", "interface",                      # 2, 9: M6, M2
+                                  ("start_velocity", "dt", "mid_velocity", "end_velocity"), "particle_volume")),
+            )
+            return tuple(phase for wanted, phase in plan if wanted)
         after = bodies and self.numerics.body_velocity_after_step
         plan = (
             (True, Phase("fill_halos", "advection")),                                       # halos from the BCs
             (particles, Phase("snapshot_velocity", "advection", output="start_velocity")),  # u^n for M6
             (True, Phase("advect", "advection", ("dt",), "advected")),                      # 1: CIP (M3)
-            (particles, Phase("correct_by_particles", "interface", ("start_velocity", "dt"))),  # 2, 9: M6, M2
+            (particles, Phase("correct_by_particles", "interface", ("start_velocity", "dt"),  # 2, 9: M6, M2
+                              "particle_volume")),
             (bodies, Phase("update_solid_fraction", "coupling")),                           # 2: phi_3 (M2)
             (True, Phase("update_phases", "non_advection")),                                # 2: M1
             (bodies, Phase("snapshot_velocity", "non_advection", output="before")),         # u before step 3
@@ -315,7 +338,8 @@ class Model:
             self._run_phase(phase, values)
         self.time += dt
         self.step_count += 1
-        self.report = StepReport(dt=dt, projection=values.get("projection"), substeps=values.get("substeps", 0))
+        self.report = StepReport(dt=dt, projection=values.get("projection"), substeps=values.get("substeps", 0),
+                                 particle_volume=values.get("particle_volume", 0.0))
         return self.report
 
     def _run_phase(self, phase: Phase, values: dict) -> None:
@@ -338,51 +362,82 @@ class Model:
         with self._solid_threads():
             return max((body.advance(dt) for body in self.bodies), default=0)
 
+    def flow_velocity(self, dt: float, at: float) -> list[np.ndarray]:
+        """Kinematic mode: the prescribed face velocities (m/s) at t + ``at`` dt (:attr:`prescribed_flow`).
+
+        Postcondition: the model unchanged; the arrays returned are the flow's, to be read only.
+        """
+        return self.prescribed_flow(self.step_count, dt, at)
+
+    def prescribe_velocity(self, dt: float) -> list[np.ndarray]:
+        """Kinematic mode: u = the prescribed flow at t + dt/2 on every face, halos included; returns u.
+
+        Postcondition: u is the flow's mid-step velocity on the whole storage arrays (the flow's
+        halos, not the boundary conditions'); its CIP gradients are not touched.
+        """
+        for vc, flow in zip(self.velocity, self.flow_velocity(dt, 0.5)):
+            vc[...] = flow
+        return self.velocity
+
+    def advect_liquid_fraction(self, dt: float) -> None:
+        """phi_liquid (and its carried gradient) over dt by :attr:`phi_scheme` in the velocity u; u unchanged.
+
+        The centre velocity the scheme takes is u averaged to the cell centres. Postcondition:
+        phi and its gradient carried over dt in u, their halos filled.
+        """
+        g = self.grid
+        shape = g.shape(CENTRE)
+        lo, hi = (1, 1, g.sz), (shape[0] - 1, shape[1] - 1, shape[2] - g.sz)  # all but the outermost layer
+        velocity_faces_to_location(*self.velocity, CENTRE, lo, hi, g.sz, self._advecting[3])
+        # alternate the sweep order (x, y, z then z, y, x) so the splitting error cancels over two steps
+        reverse = bool(self.step_count % 2)
+        self.phi_scheme.advect(g, self.phi_liquid, self.phi_liquid_gradient, self.velocity, self._advecting[3], dt,
+                               reverse, lambda: self.fill_phi_halos(gradient=False))
+        self.fill_phi_halos()
+
     def advect(self, dt: float) -> list[np.ndarray]:
-        """C-CUP advection phase: CIP for each velocity component, phi_liquid by :attr:`phi_scheme`; returns u after it.
+        """C-CUP advection phase: phi_liquid (:meth:`advect_liquid_fraction`), then CIP for each velocity component.
 
         Postcondition: u, its CIP gradients and phi carried over dt in the velocity of the start
-        of the step, their halos filled; the copy returned is what Yabe's gradient update
+        of the step, their halos filled; returns a copy of u after it, what Yabe's gradient update
         (:meth:`update_cip_gradients`) subtracts.
         """
         g = self.grid
+        # phi first: THINC's fluxes need the face velocities u^n, which the loop below advects in place
+        self.advect_liquid_fraction(dt)
         u, v, w = self.velocity
         # every component is advected by the velocity at the start of the step
         # the split CIP sweeps also advance halo rows of the axes still to sweep, so the
         # advecting velocity is needed wherever its stencil fits: all but the outermost layer
-        for loc_index, loc in enumerate(FACES[:g.dimension] + (CENTRE,)):
-            slot = loc_index if loc != CENTRE else 3
+        for loc_index, loc in enumerate(FACES[:g.dimension]):
             shape = g.shape(loc)
             lo = (1, 1, g.sz)
             hi = (shape[0] - 1, shape[1] - 1, shape[2] - g.sz)
-            velocity_faces_to_location(u, v, w, loc, lo, hi, g.sz, self._advecting[slot])
-        # alternate the sweep order (x, y, z then z, y, x) so the splitting error cancels over two steps
+            velocity_faces_to_location(u, v, w, loc, lo, hi, g.sz, self._advecting[loc_index])
         reverse = bool(self.step_count % 2)
-        # phi first: THINC's fluxes need the face velocities u^n, which the loop below advects in place
-        self.phi_scheme.advect(g, self.phi_liquid, self.phi_liquid_gradient, self.velocity, self._advecting[3], dt,
-                               reverse, lambda: self.fill_phi_halos(gradient=False))
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             a = self._advecting[c]
             cip.cip_advect(self.velocity[c], self.velocity_gradient[c], a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
                            reverse=reverse)
-        self.fill_phi_halos()
         fill_velocity_halos(g, self.bcs, self.velocity, self.time + dt, set_normal=False)
         return [vc.copy() for vc in self.velocity[:g.dimension]]
 
-    def correct_by_particles(self, start_velocity, dt: float) -> float:
+    def correct_by_particles(self, start_velocity, dt: float, mid_velocity=None, end_velocity=None) -> float:
         """Move the free-surface particles (M6) and repair phi_liquid with them (M2); returns the volume added.
 
         The particles move in the velocity of the start of the step over the same interval as
-        the CIP advection of phi, so both describe the same surface when M2 compares them.
-        Postcondition: phi never lower than the particles say; redistributed every K steps.
+        the advection of phi, so both describe the same surface when M2 compares them (in
+        kinematic mode through ``start_velocity``, ``mid_velocity`` and ``end_velocity``, the
+        flow at t, t + dt/2 and t + dt). Postcondition: phi never lower than the particles say;
+        redistributed every K steps.
         """
         from .interface import correct_liquid_fraction
         g = self.grid
-        self.particles.advect(start_velocity, dt)
+        self.particles.advect(start_velocity, dt, mid_velocity, end_velocity)
         conserve = None if self.numerics.particle_conservation == "none" else self.numerics.particle_conservation
         added = correct_liquid_fraction(g, self.particles, self.phi_liquid, self.phi_liquid_gradient,
-                                        conserve=conserve)
+                                        method=self.correction_method, conserve=conserve)
         self.fill_phi_halos()
         if (self.step_count + 1) % max(self.numerics.redistribute_every, 1) == 0:
             self.particles.redistribute(self.phi_liquid)

@@ -12,13 +12,14 @@ Closed forms from the reference list (``shared/reference/README.md``), on the un
 
 No Navier-Stokes here: the face velocities come from the stream function at the cell
 corners (u = dpsi/dy, v = -dpsi/dx as corner differences, so the discrete divergence is
-exactly zero), at t, t + dt/2 and t + dt. Each step (CFL 0.25 on the fastest face): CIP (M3,
-``fluid.cip.cip_advect``, clipped to [0, 1], sweep order alternating) on phi with the
-mid-step velocity averaged to the centres as ``Model.advect`` does; the particles' RK4 step
-(M6) through the three fields; the correction M2; every ``REDISTRIBUTE_EVERY`` steps the
-redistribution. Initial phi: clamp(1/2 + d/dx, 0, 1) of the exact signed distance (the cell
-fraction of a grid-aligned plane; it does as well as cell volume fractions:
-docs/notes/zalesak-and-particles.md).
+exactly zero), at t, t + dt/2 and t + dt. The run is the Model's own step in kinematic mode
+(``Model.prescribed_flow``, :func:`kinematic_model`), each step (CFL 0.25 on the fastest face):
+CIP (M3, ``fluid.cip.ClippedCIP``, clipped to [0, 1], sweep order alternating) on phi with the
+mid-step velocity averaged to the centres (``Model.advect_liquid_fraction``); the particles' RK4
+step (M6) through the three fields; the correction M2; every ``REDISTRIBUTE_EVERY`` steps the
+redistribution (``Model.correct_by_particles``). Initial phi: clamp(1/2 + d/dx, 0, 1) of the
+exact signed distance (the cell fraction of a grid-aligned plane; it does as well as cell volume
+fractions: docs/notes/zalesak-and-particles.md).
 
 Metrics at t = T against the exact shape, sampled on SUB x SUB points per cell with phi
 interpolated bilinearly: area inside phi >= 1/2 and the area of the symmetric difference
@@ -54,14 +55,13 @@ from typing import Callable
 import numpy as np
 
 from ..backend import FLOAT
-from ..fluid.cip import central_gradient, cip_advect
-from ..fluid.thinc import thinc_advect
-from ..grid.boundary import BoundaryConditions, fill_scalar_halos
+from ..fluid.cip import cip_advect
+from ..fluid.phases import PhaseProperties
+from ..grid.boundary import BoundaryConditions
 from ..grid.staggered import CENTRE, StaggeredGrid
-from ..interface.correction import correct_liquid_fraction
 from ..grid.interpolation import interpolate_centres
-from ..interface.particles import FreeSurfaceParticles
-from ..operators.staggered_ops import velocity_faces_to_location
+from ..model import Model
+from ..numerics import Numerics
 from ..post.plotting import pyplot
 from .base import Metric, VerificationResult, progress, register
 
@@ -186,33 +186,76 @@ def _tangent_advect(phi, grad, vel, dt, dx, lo, hi, sz, reverse):
     grad[...] = g / (a * (1.0 + f * f))
 
 
+class TangentCIP:
+    """Study-only phi scheme (``sharpen="tangent"``): CIP on the tangent transform of phi, then back.
+
+    A strategy of the Model's ``phi_scheme`` kind (``fluid.cip.ClippedCIP``), handed to the model by
+    :func:`run_case`; no case key. Postcondition of :meth:`advect`: phi in (eps/2, 1 - eps/2) and its
+    gradient carried along the characteristics of the cell-centre velocity; halos left to the caller.
+    """
+
+    name = "cip-tangent"
+
+    def advect(self, grid, phi, gradient, faces, centres, dt, reverse, fill_halos) -> None:
+        """One step dt (s) of phi and ``gradient`` in place in the ``centres`` velocity (m/s); ``faces`` unused."""
+        lo, hi = grid.bounds()
+        _tangent_advect(phi, gradient, centres, dt, grid.dx, lo, hi, grid.sz, reverse)
+
+
+def kinematic_model(grid: StaggeredGrid, phi: np.ndarray, flow: Callable, scheme: str = "cip",
+                    particles: bool = False, seed: int = 0, conserve: str | None = CONSERVE) -> Model:
+    """A Model in kinematic mode on ``grid`` (walls all round), initialised with the liquid fraction ``phi``.
+
+    ``flow(step, dt, at)``: the face velocities at t = (step + at) dt (``Model.prescribed_flow``);
+    ``scheme``: ``numerics.phi_scheme``; ``particles``: the free-surface particles seeded with ``seed``,
+    M2 with ``conserve`` (None: M2 alone) and redistributed every REDISTRIBUTE_EVERY steps. The phase
+    properties play no part (no momentum is solved).
+    """
+    numerics = Numerics(phi_scheme=scheme, free_surface_particles=particles, seed=seed,
+                        redistribute_every=REDISTRIBUTE_EVERY,
+                        particle_conservation="none" if conserve is None else conserve)
+    model = Model(grid, BoundaryConditions.closed(), PhaseProperties(1.0, 0.0), PhaseProperties(1000.0, 0.0),
+                  numerics=numerics)
+    model.prescribed_flow = flow
+    model.phi_liquid[...] = phi
+    model.initialise()
+    return model
+
+
 def run_case(flow: Flow, n: int, particles: bool, sharpen: str | None = None, method: str = "distance",
              seed: int = 0, fraction: float = 1.0, scheme: str = "cip", conserve: str | None = CONSERVE,
              gas_margin: float = 0.0) -> dict:
     """Advect phi (and the particles) over ``fraction`` of a period on n x n cells; returns phi, particles, timings.
 
-    ``scheme``: ``"cip"`` (M3, clipped) or ``"thinc"`` (THINC/WLIC in flux form, ``fluid.thinc``;
-    grad is then the central gradient of phi, as ``Model.advect`` keeps it). ``conserve``: the
-    volume-neutral variant of M2 (``interface.correction``, default ``"enclosed"``; None: M2 alone).
-    ``gas_margin`` (dx): the particles' opt-in deletion margin on the gas side (0: docs/method.md's rule).
+    The Model's step in kinematic mode (:func:`kinematic_model`). ``scheme``: ``"cip"`` (M3, clipped)
+    or ``"thinc"`` (THINC/WLIC in flux form, ``fluid.thinc``; grad is then the central gradient of
+    phi); ``sharpen="tangent"``: :class:`TangentCIP` instead of CIP. ``method``: M2's form
+    (``Model.correction_method``). ``conserve``: the volume-neutral variant of M2
+    (``interface.correction``, default ``"enclosed"``; None: M2 alone). ``gas_margin`` (dx): the
+    particles' opt-in deletion margin on the gas side (0: docs/method.md's rule).
     """
+    if sharpen not in (None, "tangent"):
+        raise ValueError(f"unknown sharpen {sharpen!r}; known: None, 'tangent'")
     grid = StaggeredGrid((n, n, 1), 1.0 / n, dimension=2)
-    bcs = BoundaryConditions.closed()
-    lo, hi = grid.bounds()
-    phi = initial_phi(grid, flow)
-    fill_scalar_halos(grid, bcs, phi)
-    grad = central_gradient(phi, grid.dx, lo, hi, grid.sz)
-    fill_scalar_halos(grid, bcs, phi, grad)
     # the fastest face speed fixes one dt for the whole run, with a whole number of steps in T
     probe = face_velocity(grid, flow, 0.0)
     speed = max(float(np.max(np.abs(probe[0]))), float(np.max(np.abs(probe[1]))))
     steps = int(np.ceil(flow.period * speed / (CFL * grid.dx)))
     dt = flow.period / steps
-    fp = FreeSurfaceParticles.seed(grid, phi, seed=seed, gas_margin=gas_margin) if particles else None
-    seeded = fp.count if fp else 0
     steady = flow is ZALESAK
-    shape = grid.shape()
-    centre = [np.zeros(shape) for _ in range(3)]
+
+    def faces(step, dt, at):
+        return probe if steady else face_velocity(grid, flow, step * dt + at * dt)
+
+    model = kinematic_model(grid, initial_phi(grid, flow), faces, scheme=scheme, particles=particles, seed=seed,
+                            conserve=conserve)
+    if sharpen == "tangent" and scheme != "thinc":
+        model.phi_scheme = TangentCIP()
+    model.correction_method = method
+    fp = model.particles
+    if fp is not None:
+        fp.gas_margin = float(gas_margin)
+    seeded = fp.count if fp else 0
     added = 0.0
     counts = []
     label = (f"{flow.name} {n} x {n}, {scheme}{' (' + sharpen + ')' if sharpen else ''}, "
@@ -220,31 +263,11 @@ def run_case(flow: Flow, n: int, particles: bool, sharpen: str | None = None, me
     progress(f"{label}: {int(round(fraction * steps))} steps")
     start = time.perf_counter()
     for step in range(int(round(fraction * steps))):
-        t = step * dt
-        v_mid = probe if steady else face_velocity(grid, flow, t + 0.5 * dt)
-        velocity_faces_to_location(*v_mid, CENTRE, (1, 1, 0), (shape[0] - 1, shape[1] - 1, shape[2]), 0, centre)
-        reverse = bool(step % 2)
-        if scheme == "thinc":
-            thinc_advect(phi, *v_mid, dt, grid.dx, lo, hi, grid.sz, reverse=reverse)
-            fill_scalar_halos(grid, bcs, phi)
-            grad[...] = central_gradient(phi, grid.dx, lo, hi, grid.sz)
-        elif sharpen == "tangent":
-            _tangent_advect(phi, grad, centre, dt, grid.dx, lo, hi, grid.sz, reverse)
-        else:
-            cip_advect(phi, grad, *centre, dt, grid.dx, lo, hi, grid.sz, clip_range=(0.0, 1.0), reverse=reverse)
-        fill_scalar_halos(grid, bcs, phi, grad)
-        if fp is None:
-            continue
-        if steady:
-            fp.advect(probe, dt)
-        else:
-            fp.advect(face_velocity(grid, flow, t), dt, v_mid, face_velocity(grid, flow, t + dt))
-        added += correct_liquid_fraction(grid, fp, phi, grad, method=method, conserve=conserve)
-        fill_scalar_halos(grid, bcs, phi, grad)
-        if (step + 1) % REDISTRIBUTE_EVERY == 0:
-            fp.redistribute(phi)
-            counts.append(fp.count)
+        added += model.step(dt).particle_volume
+        if fp is not None and (step + 1) % REDISTRIBUTE_EVERY == 0:
+            counts.append(fp.count)  # just redistributed (Model.correct_by_particles)
     seconds = time.perf_counter() - start
+    phi = model.phi_liquid
     progress(f"{label}: done")
     area, sym = shape_metrics(grid, phi, flow)
     volume = float(np.sum(phi[grid.interior()])) * grid.cell_volume

@@ -34,16 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from ..backend import FLOAT
-from ..fluid.cip import central_gradient, cip_advect
-from ..fluid.thinc import thinc_advect
-from ..grid.boundary import BoundaryConditions, fill_scalar_halos
 from ..grid.staggered import CENTRE, StaggeredGrid
-from ..interface.correction import correct_liquid_fraction
 from ..grid.interpolation import interpolate_centres
-from ..interface.particles import FreeSurfaceParticles
-from ..operators.staggered_ops import velocity_faces_to_location
 from .base import Metric, VerificationResult, progress, register
-from .interface import REDISTRIBUTE_EVERY
+from .interface import REDISTRIBUTE_EVERY, kinematic_model
 
 CFL = 0.25             # docs/method.md section 2
 SUB = 2                # sample points per cell and axis for volumes
@@ -88,55 +82,37 @@ def _sphere_distance(x, y, z):
 def run_deformation(n: int, period: float, scheme: str, particles: bool = False) -> dict:
     """Advect the sphere over one period (s) on n^3 cells with ``scheme``; volume and shape metrics at t = T.
 
-    ``particles``: the free-surface particles too (RK4 through the face velocities at t, t + dt/2,
-    t + dt; M2 with ``conserve="enclosed"`` after every step; redistribution every
-    REDISTRIBUTE_EVERY steps), as the 2D driver of ``verification/interface.py`` runs them.
+    The Model's step in kinematic mode (``verification.interface.kinematic_model``): phi in the
+    mid-step velocity; with ``particles`` the free-surface particles too (RK4 through the face
+    velocities at t, t + dt/2, t + dt; M2 with ``conserve="enclosed"`` after every step;
+    redistribution every REDISTRIBUTE_EVERY steps), as the 2D driver of ``verification/interface.py``
+    runs them.
     """
     grid = StaggeredGrid((n, n, n), 1.0 / n, dimension=3)
-    bcs = BoundaryConditions.closed()
-    lo, hi = grid.bounds()
     x, y, z = grid.mesh()
     phi = grid.zeros()
     phi[grid.interior()] = np.clip(0.5 + _sphere_distance(x, y, z) / grid.dx, 0.0, 1.0)
-    fill_scalar_halos(grid, bcs, phi)
-    grad = central_gradient(phi, grid.dx, lo, hi, grid.sz)
-    fill_scalar_halos(grid, bcs, phi, grad)
     unit = deformation_faces(grid)
     speed = max(float(np.max(np.abs(a))) for a in unit)
     steps = int(np.ceil(period * speed / (CFL * grid.dx)))
     dt = period / steps
-    shape = grid.shape()
-    centre = [np.zeros(shape) for _ in range(3)]
-    faces = [np.empty_like(a) for a in unit]
+
+    def faces(step, dt, at):  # the field at t = (step + at) dt: unit times cos(pi t / T)
+        factor = np.cos(np.pi * (step + at) * dt / period)
+        return [a * factor for a in unit]
+
+    model = kinematic_model(grid, phi, faces, scheme=scheme, particles=particles, seed=0, conserve="enclosed")
+    phi = model.phi_liquid
     sum0 = float(np.sum(phi[grid.interior()]))
-    fp = FreeSurfaceParticles.seed(grid, phi, seed=0) if particles else None
+    fp = model.particles
     counts = []
-    begin = unit  # face velocities at the start of the step (cos(0) = 1), for the particles' RK4
     label = f"sphere {n}^3, {scheme}, {'with' if particles else 'without'} particles"
     progress(f"{label}: {steps} steps")
     start = time.perf_counter()
     for step in range(steps):
-        factor = np.cos(np.pi * (step + 0.5) * dt / period)  # mid-step velocity
-        for a in range(3):
-            np.multiply(unit[a], factor, out=faces[a])
-        reverse = bool(step % 2)
-        if scheme == "thinc":
-            thinc_advect(phi, *faces, dt, grid.dx, lo, hi, grid.sz, reverse=reverse)
-            fill_scalar_halos(grid, bcs, phi)
-        else:
-            velocity_faces_to_location(*faces, CENTRE, (1, 1, 1), tuple(s - 1 for s in shape), 1, centre)
-            cip_advect(phi, grad, *centre, dt, grid.dx, lo, hi, grid.sz, clip_range=(0.0, 1.0), reverse=reverse)
-            fill_scalar_halos(grid, bcs, phi, grad)
-        if fp is None:
-            continue
-        end = [a * np.cos(np.pi * (step + 1) * dt / period) for a in unit]
-        fp.advect(begin, dt, faces, end)
-        begin = end
-        correct_liquid_fraction(grid, fp, phi, grad, conserve="enclosed")
-        fill_scalar_halos(grid, bcs, phi, grad)
-        if (step + 1) % REDISTRIBUTE_EVERY == 0:
-            fp.redistribute(phi)
-            counts.append(fp.count)
+        model.step(dt)
+        if fp is not None and (step + 1) % REDISTRIBUTE_EVERY == 0:
+            counts.append(fp.count)  # just redistributed (Model.correct_by_particles)
     seconds = time.perf_counter() - start
     progress(f"{label}: done")
     # sample SUB^3 points per cell
