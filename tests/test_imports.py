@@ -23,7 +23,7 @@ LAYERS = [
     ("grid", "operators"),
     ("fluid", "solid", "rigid"),
     ("interface", "coupling"),
-    ("model", "numerics"),
+    ("model", "numerics", "model_state"),
     ("config", "io"),
     ("cases",),
     ("simulation", "post"),

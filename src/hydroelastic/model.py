@@ -17,10 +17,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import model_state
 from .backend import set_threads
 from .coupling.grid_transfer import (fluid_pressure_at_points, impose_solid_velocity, pressure_at_points,
                                      solid_fraction)
-from .fluid import cip
+from .fluid import cip, time_step
 from .fluid.phases import PhaseProperties, compressibility, mixture_properties, near_bodies
 from .fluid.poisson import make_solver
 from .fluid.pressure import ProjectionInfo, project, subtract_pressure_gradient
@@ -201,64 +202,13 @@ class Model:
             self.velocity_gradient[c][:] = cip.central_gradient(self.velocity[c], g.dx, lo, hi, g.sz)
 
     # --- checkpoints ---------------------------------------------------------------------------
-    _STATE_ARRAYS = ("phi_liquid", "phi_liquid_gradient", "phi_solid", "phi_gas", "pressure", "density",
-                     "viscosity", "solid_density")
-
     def checkpoint_state(self) -> dict:
-        """Everything the next step depends on (arrays with halos, SI units; clock in s and steps)."""
-        state: dict = {"time": float(self.time), "step_count": int(self.step_count),
-                       "cells": np.asarray(self.grid.cells), "dx": float(self.grid.dx),
-                       "liquid_absorbed": float(self.liquid_absorbed)}
-        for c in range(3):
-            state[f"velocity_{c}"] = self.velocity[c]
-            state[f"velocity_gradient_{c}"] = self.velocity_gradient[c]
-        for name in self._STATE_ARRAYS:
-            state[name] = getattr(self, name)
-        if hasattr(self, "effective_viscosity"):
-            state["effective_viscosity"] = self.effective_viscosity
-        if self.particles is not None:
-            import json
-            p = self.particles
-            state["particles"] = {"positions": p.positions, "radius": p.radius, "phi_p": p.phi_p,
-                                  "rng": json.dumps(p.rng.bit_generator.state),
-                                  "enclosed_volume": float(p.enclosed_volume)}
-        if self.bodies:
-            state["bodies"] = {b.name: b.checkpoint_state() for b in self.bodies}
-        return state
+        """Everything the next step depends on (:func:`.model_state.checkpoint_state`)."""
+        return model_state.checkpoint_state(self)
 
     def restore_state(self, state: dict) -> None:
-        """Set the model to a state from :meth:`checkpoint_state` (same grid), bit for bit."""
-        cells = tuple(int(n) for n in state["cells"])
-        if cells != tuple(self.grid.cells) or float(state["dx"]) != self.grid.dx:
-            raise ValueError(f"checkpoint grid {cells} cells of {state['dx']} m does not match the case's "
-                             f"{tuple(self.grid.cells)} cells of {self.grid.dx} m")
-        self.time = float(state["time"])
-        self.step_count = int(state["step_count"])
-        self.liquid_absorbed = float(state.get("liquid_absorbed", 0.0))
-        for c in range(3):
-            self.velocity[c][...] = state[f"velocity_{c}"]
-            self.velocity_gradient[c][...] = state[f"velocity_gradient_{c}"]
-        for name in self._STATE_ARRAYS:
-            getattr(self, name)[...] = state[name]
-        if "effective_viscosity" in state:
-            self.effective_viscosity = np.array(state["effective_viscosity"])
-        if "particles" in state:
-            import json
-            if self.particles is None:
-                raise ValueError("the checkpoint holds free-surface particles but the case has them off")
-            saved, p = state["particles"], self.particles
-            p.positions = np.array(saved["positions"]).reshape(-1, 3)
-            p.radius = np.array(saved["radius"]).reshape(-1)
-            p.phi_p = np.array(saved["phi_p"]).reshape(-1)
-            p.rng.bit_generator.state = json.loads(saved["rng"])
-            if "enclosed_volume" in saved:
-                p.enclosed_volume = float(saved["enclosed_volume"])
-        saved_bodies = state.get("bodies", {})
-        if set(saved_bodies) != {b.name for b in self.bodies}:
-            raise ValueError(f"the checkpoint holds bodies {sorted(saved_bodies)} but the case has "
-                             f"{sorted(b.name for b in self.bodies)}")
-        for b in self.bodies:
-            b.restore_state(saved_bodies[b.name])
+        """Set the model to a state from :meth:`checkpoint_state` (same case), bit for bit."""
+        model_state.restore_state(self, state)
 
     def fill_halos(self) -> None:
         """Write every halo (and the prescribed boundary-face velocities) from the boundary conditions.
@@ -610,53 +560,23 @@ class Model:
 
     def dense_speed(self) -> float:
         """Largest face-velocity magnitude (m/s) on interior faces next to a cell at least half liquid or solid."""
-        g = self.grid
-        dense = self.phi_gas <= 0.5
-        best = 0.0
-        for c in range(g.dimension):
-            sl = g.interior(FACES[c])
-            low = list(sl)
-            low[c] = slice(sl[c].start - 1, sl[c].stop - 1)  # face i lies between cells i - 1 and i
-            mask = dense[tuple(low)] | dense[sl]
-            if mask.any():
-                best = max(best, float(np.max(np.abs(self.velocity[c][sl][mask]))))
-        return best
+        return time_step.dense_face_speed(self.grid, self.velocity, self.phi_gas)
 
     def max_speed(self) -> float:
         """Largest face-velocity component magnitude (m/s) in the interior."""
-        g = self.grid
-        return max(float(np.max(np.abs(self.velocity[c][g.interior(FACES[c])]))) for c in range(g.dimension))
+        return time_step.max_face_speed(self.grid, self.velocity)
 
     def stable_dt(self, cfl: float, max_dt: float, gas_cfl: float | None = None) -> float:
-        """Largest stable time step (s): advective CFL, explicit viscous limit, gravity-wave limit, max_dt.
+        """Largest stable time step (s) of the fluid (:func:`.fluid.time_step.stable_dt`); max_dt without fluid.
 
         ``gas_cfl`` (None: ``cfl``) holds on the faces of pure gas, ``cfl`` on the faces next to a
         cell at least half liquid or solid (:meth:`dense_speed`).
         """
-        g = self.grid
-        dt = max_dt
         if not self.fluid:
-            return dt  # the bodies sub-step within it at their own stable steps
-        umax = self.max_speed()
-        if gas_cfl is None or gas_cfl == cfl:
-            if umax > 0:
-                dt = min(dt, cfl * g.dx / umax)
-        else:
-            udense = self.dense_speed()
-            if umax > 0:
-                dt = min(dt, gas_cfl * g.dx / umax)
-            if udense > 0:
-                dt = min(dt, cfl * g.dx / udense)
+            return max_dt  # the bodies sub-step within it at their own stable steps
         mu = getattr(self, "effective_viscosity", self.viscosity)
-        sl = g.interior()
-        nu = float(np.max(mu[sl] / self.density[sl]))
-        if nu > 0:
-            # explicit diffusion is stable for dt <= dx^2 / (2 d nu); keep a margin
-            dt = min(dt, 0.8 * g.dx * g.dx / (2 * g.dimension * nu))
-        gmag = float(np.linalg.norm(self.gravity))
-        if gmag > 0:
-            dt = min(dt, cfl * np.sqrt(g.dx / gmag))
-        return dt
+        return time_step.stable_dt(self.grid, self.velocity, self.phi_gas, mu, self.density, self.gravity,
+                                   cfl, max_dt, gas_cfl)
 
     def liquid_volume(self) -> float:
         """Volume of liquid (m^3 in 3D; m^2 per unit depth in 2D) = sum phi_liquid dx^d."""
