@@ -122,8 +122,9 @@ ABOUT: dict[str, tuple[str, str, str]] = {
     "dam-break-3d": (
         "3D dam break (extruded)",
         "The 2D dam break extruded over a few cells between free-slip walls: a coarse run of the whole 3D "
-        "fluid step (3D multigrid, sweeps, probes). The flow stays 2D, so the front must follow the 2D run "
-        "at the same dx within 5 % for T = 1.5 .. 3.",
+        "fluid step (3D multigrid, sweeps, probes). The flow stays 2D, so the front must equal the 2D run's "
+        "at the same dx to the Poisson tolerance accumulated over the run (1e-5) for T = 1.5 .. 3: a check "
+        "of the 3D code path on a planar flow, not of 3D physics.",
         "The project's own 2D dam break at the same resolution (itself checked against Martin & Moyce 1952).",
     ),
     "buoyancy": (

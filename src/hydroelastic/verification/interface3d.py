@@ -22,7 +22,9 @@
 * **dam-break-3d**: the built-in 2D dam break (Martin & Moyce column, ``verification/
   dam_break.py``) extruded over a few cells in y (z up) between free-slip walls, a coarse 3D run of
   the whole fluid step (3D multigrid, 3D sweeps, 3D probes). The flow stays 2D, so the front
-  must agree with the 2D run at the same dx within 5 % at T = t sqrt(2 g / a) = 1.5 .. 3.
+  must agree with the 2D run at the same dx to the Poisson tolerance accumulated over the run
+  (FRONT_TOL) at T = t sqrt(2 g / a) = 1.5 .. 3: a check of the 3D code path on a planar flow,
+  not of 3D physics.
   Quick and full: a / 10, 4 cells deep (the 2D run is a / 10 too).
 """
 from __future__ import annotations
@@ -44,7 +46,12 @@ SUB = 2                # sample points per cell and axis for volumes
 RADIUS, CENTRE_XYZ = 0.15, (0.35, 0.35, 0.35)
 VOLUME_TARGET = 0.05   # the issue's target for the volume error at t = T
 QUICK_FLOOR = 0.075    # quick run (32^3, T = 1 s): measured 6.58 % with THINC/WLIC
-FRONT_TOL = 0.05       # 3D front against the 2D front at the same dx
+#: the extruded 3D front against the 2D front at the same dx. The flow has no y-dependence, so the 3D step
+#: reduces to the 2D one but for the pressure solve, which stops at the same relative residual (poisson_rtol
+#: 1e-8) on another hierarchy: each step may leave the two velocities apart by about that much, and the
+#: front, a sum over the run's few hundred steps, by a few 1e-6. 1e-5 holds that; a 3D-only error in the
+#: x or z sweeps, the 3D operators or the 3D probes moves the front by far more than that.
+FRONT_TOL = 1e-5
 
 
 # ----------------------------------------------------------------------------- deformation-3d
@@ -220,7 +227,7 @@ def run_dam_break_3d(cells_across: int, depth_cells: int, t_end: float, scheme: 
         return read_series(Path(tmp) / "series.csv")
 
 
-@register("dam-break-3d", "coarse 3D dam break (2D column extruded in z): front within 5 % of the 2D run")
+@register("dam-break-3d", "coarse 3D dam break (2D column extruded in y): front equal to the 2D run's to 1e-5")
 def dam_break_3d(quick: bool) -> VerificationResult:
     """Front of the extruded 3D dam break against the 2D run at the same dx (a / 10), T = 1.5 .. 3."""
     from .dam_break import A, G, TIMES, _run
