@@ -668,3 +668,22 @@ def test_phi_scheme_strategy_is_chosen_once_from_the_numerics():
     # measured: CIP alone 4.5e-3, with the correction 2e-16, THINC 2e-16
     assert drift["cip"] > 1e-3
     assert drift["cip+correction"] < 1e-13 and drift["thinc"] < 1e-13
+
+
+def test_a_run_gives_the_callers_thread_count_back(tmp_path):
+    # run_case sets one kernel thread for a small grid; a Model stepped after it in the same process (the
+    # verification problems, the Python API) must compute on the caller's count, as it would alone
+    import numba
+
+    from hydroelastic.backend import set_threads
+    from hydroelastic.simulation import run_case
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs two kernel threads to tell one from two")
+    before = set_threads(2)
+    try:
+        run_case(load_case("hydrostatic", ["time.end=0.002", "output.figures=false", "output.fields_interval=0"]),
+                 tmp_path / "run", progress=False)
+        assert numba.get_num_threads() == 2
+    finally:
+        set_threads(before)

@@ -365,7 +365,20 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
 
     ``resume`` continues from the newest valid checkpoint in ``out_dir/checkpoints``;
     ``stop_after_steps`` stops (with a checkpoint, raising :class:`Interrupted`) at that step.
+    The run picks its own kernel thread count (``numerics.threads``, or one thread on small grids)
+    and gives the caller's back when it ends, so the runs and Models that follow in the same
+    process compute as they would alone.
     """
+    from .backend import set_threads
+    caller_threads = set_threads(None)
+    try:
+        return _run_case(case, out_dir, progress, resume, stop_after_steps)
+    finally:
+        set_threads(caller_threads)
+
+
+def _run_case(case, out_dir: Path, progress: bool, resume: bool, stop_after_steps: int | None) -> dict:
+    """:func:`run_case` on the thread count the case picks."""
     from .cases.builder import build_model, build_probes
     from .config.loader import dump_case
 
