@@ -19,3 +19,21 @@ def quick_result(name: str):
     """The quick verification result of problem ``name``, run once per test session (treat as read-only)."""
     from hydroelastic.verification import PROBLEMS
     return PROBLEMS[name].run(True)
+
+
+def assert_metrics_pass(name: str, result, known_failing) -> None:
+    """Every metric of a verification result is finite and passes, but those ``known_failing`` lists for ``name``.
+
+    ``known_failing``: {(problem, metric): reason}. A known-failing metric that is no longer measured fails too
+    (it was renamed or dropped: take it off the list), so the list cannot hide a failure.
+    """
+    import math
+
+    assert result.metrics, f"{name} measured nothing"
+    for key, metric in result.metrics.items():
+        assert math.isfinite(metric.value), f"{name}: {key} is not finite"
+    known = {k for n, k in known_failing if n == name}
+    missing = known - set(result.metrics)
+    assert not missing, f"{name}: known-failing metrics no longer measured: {missing}"
+    failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed and k not in known}
+    assert not failed, f"{name}: {failed}"

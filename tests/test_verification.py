@@ -8,10 +8,9 @@ the exact Taylor-Green decay, rho g h for the hydrostatic tank, exact translatio
 """
 from __future__ import annotations
 
-import math
 
 import pytest
-from conftest import quick_result
+from conftest import assert_metrics_pass, quick_result
 
 from hydroelastic.verification import IMPORT_ERRORS, PROBLEMS
 
@@ -53,14 +52,7 @@ def test_every_problem_module_imports_and_every_problem_is_registered():
 def test_quick_verification_passes(name, tmp_path):
     problem = PROBLEMS[name]
     result = quick_result(name)
-    assert result.metrics, f"{name} measured nothing"
-    for key, metric in result.metrics.items():
-        assert math.isfinite(metric.value), f"{name}: {key} is not finite"
-    known = {k for n, k in KNOWN_FAILING if n == name}
-    missing = known - set(result.metrics)
-    assert not missing, f"{name}: known-failing metrics no longer measured: {missing}"
-    failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed and k not in known}
-    assert not failed, f"{name}: {failed}"
+    assert_metrics_pass(name, result, KNOWN_FAILING)
     if problem.plot is not None:
         png = tmp_path / f"{name}.png"
         problem.plot(result, str(png))

@@ -6,9 +6,9 @@ those listed below, each expected to fail strictly and by its assertion only.
 from __future__ import annotations
 
 import functools
-import math
 
 import pytest
+from conftest import assert_metrics_pass
 from test_verification import EXPECTED
 
 from hydroelastic.verification import PROBLEMS
@@ -42,14 +42,7 @@ def full_result(name: str):
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_full_verification_passes(name):
     result = full_result(name)
-    assert result.metrics, f"{name} measured nothing"
-    for key, metric in result.metrics.items():
-        assert math.isfinite(metric.value), f"{name}: {key} is not finite"
-    known = {k for n, k in KNOWN_FAILING if n == name}
-    missing = known - set(result.metrics)
-    assert not missing, f"{name}: known-failing metrics no longer measured: {missing}"
-    failed = {k: (m.value, m.tolerance) for k, m in result.metrics.items() if not m.passed and k not in known}
-    assert not failed, f"{name}: {failed}"
+    assert_metrics_pass(name, result, KNOWN_FAILING)
 
 
 @pytest.mark.parametrize("name, key", [pytest.param(n, k, marks=pytest.mark.xfail(strict=True, raises=AssertionError,
