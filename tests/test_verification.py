@@ -8,7 +8,6 @@ the exact Taylor-Green decay, rho g h for the hydrostatic tank, exact translatio
 """
 from __future__ import annotations
 
-
 import pytest
 from conftest import assert_metrics_pass, quick_result
 
