@@ -27,6 +27,7 @@ LAYERS = [
     ("config", "io"),
     ("cases",),
     ("simulation", "post"),
+    ("api",),           # the Python API: load, run (simulation), open a run (post); the CLI's way in
     ("verification",),
     ("cli", "__main__"),
 ]

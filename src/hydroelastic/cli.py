@@ -1,4 +1,8 @@
-"""The command line: ``hydroelastic run | cases | verify``."""
+"""The command line: ``hydroelastic run | cases | plot | verify``.
+
+``run`` and ``plot`` go through the Python API (:mod:`hydroelastic.api`, docs/api.md): the same loading,
+output-folder check, solver call and run-directory reader as ``hydroelastic.run`` / ``open_run``.
+"""
 from __future__ import annotations
 
 import argparse
@@ -136,9 +140,9 @@ def _check_output_folder(out: Path, case: Any) -> int | None:
     Exit code 1 for a folder that cannot be created or written (a bad --out), 5 for a full disk;
     a warning (no stop) when the free space looks too small for the checkpoints.
     """
-    from hydroelastic.io.output_folder import prepare_output_folder
+    from hydroelastic.api import check_output_folder
 
-    problem, warning = prepare_output_folder(out, case)
+    problem, warning = check_output_folder(out, case)
     if problem is not None:
         _error(problem.message)
         return EXIT_DISK if problem.disk_full else EXIT_INPUT
@@ -148,8 +152,8 @@ def _check_output_folder(out: Path, case: Any) -> int | None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """``hydroelastic run CASE``: load, override, run, report where the results are."""
-    from hydroelastic.config.loader import CaseError, load_case
+    """``hydroelastic run CASE``: load, override, run, report where the results are (hydroelastic.api's steps)."""
+    from hydroelastic.api import CaseError, execute, load_case
 
     if args.resume is not None:
         if args.case is not None or args.out is not None:
@@ -170,7 +174,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         _error(exc)
         return EXIT_INPUT
     try:
-        from hydroelastic.simulation import Interrupted, run_case
+        from hydroelastic.simulation import Interrupted
     except ImportError as exc:
         _error(f"the solver is not available ({exc})")
         return EXIT_INPUT
@@ -197,7 +201,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                   "(once; they are cached for later runs; 1.5-2 minutes on 2 cores)", flush=True)
     start = time.perf_counter()
     try:
-        summary = run_case(case, out, progress=not args.quiet, resume=args.resume is not None)
+        summary = execute(case, out, progress=not args.quiet, resume=args.resume is not None)
     except Interrupted as exc:
         where = f"; resume with: hydroelastic run --resume {out}" if exc.checkpoint else ""
         print(f"interrupted: {exc}{where}", file=sys.stderr)
@@ -267,8 +271,8 @@ def cmd_cases(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------------- plot
 def cmd_plot(args: argparse.Namespace) -> int:
-    """``hydroelastic plot RUN_DIR``: redraw RUN_DIR/figures/*.png from series.csv and fields/."""
-    from hydroelastic.post.figures import make_run_figures
+    """``hydroelastic plot RUN_DIR``: redraw RUN_DIR/figures/*.png from series.csv and fields/ (RunResult.make_figures)."""
+    from hydroelastic.api import open_run
 
     run_dir = args.run_dir
     if not run_dir.is_dir():
@@ -278,7 +282,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         _error(f"{run_dir} holds neither series.csv nor fields/fluid.pvd: not a run directory")
         return EXIT_INPUT
     try:
-        made = make_run_figures(run_dir)
+        made = open_run(run_dir).make_figures()
     except (OSError, ValueError) as exc:
         _error(f"cannot draw the figures of {run_dir}: {exc}")
         return EXIT_INPUT

@@ -13,7 +13,7 @@ import types
 import typing
 from importlib import resources
 from pathlib import Path
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 import tomli_w
 from pydantic import BaseModel, ValidationError
@@ -22,7 +22,7 @@ from .common import NO_VALUE, CaseProblems
 from .schema import DEFAULT_FACE, Case
 
 __all__ = ["CaseError", "builtin_cases", "builtin_case_text", "case_summary", "load_case", "loads_case",
-           "validate_case", "apply_overrides", "dump_case", "run_case_table"]
+           "validate_case", "apply_overrides", "override_lines", "dump_case", "run_case_table"]
 
 
 class CaseError(Exception):
@@ -88,8 +88,18 @@ def _resolve(source: str | Path) -> tuple[Path, str]:
 
 
 # ---------------------------------------------------------------------------------------- loading
-def load_case(source: str | Path, overrides: Iterable[str] = ()) -> Case:
-    """Load a built-in case (by name) or a TOML file, apply ``key=value`` overrides and validate."""
+#: what ``overrides`` may be: ``key=value`` strings as ``--set`` takes them, or a mapping {dotted key: value}
+Overrides = Iterable[str] | Mapping[str, Any] | str | None
+
+
+def load_case(source: str | Path, overrides: Overrides = ()) -> Case:
+    """Load a built-in case (by name) or a TOML file, apply overrides and validate.
+
+    ``overrides`` are ``--set``'s dotted keys, as ``["grid.dx=0.005", "time.end=0.1"]`` or as a mapping
+    ``{"grid.dx": 0.005, "time.end": 0.1}`` (values in the case file's SI units); applied in order,
+    after the file's preset, as on the command line. Raises :class:`CaseError` (one line per problem).
+    """
+    overrides = override_lines(overrides)
     path, label = _resolve(source)
     prefix = f"case file {label}"
     if path.is_dir():
@@ -114,8 +124,9 @@ def load_case(source: str | Path, overrides: Iterable[str] = ()) -> Case:
     return loads_case(text, label=label, overrides=overrides)
 
 
-def loads_case(text: str, label: str = "<string>", overrides: Iterable[str] = ()) -> Case:
-    """Parse TOML text as a case, apply overrides and validate (``label`` names it in messages)."""
+def loads_case(text: str, label: str = "<string>", overrides: Overrides = ()) -> Case:
+    """Parse TOML text as a case, apply overrides (as :func:`load_case`) and validate (``label`` names it)."""
+    overrides = override_lines(overrides)
     prefix = f"case file {label}"
     try:
         data = tomllib.loads(text)
@@ -506,6 +517,37 @@ def _new_container(ann: Any) -> Any:
     if _union_models(ann):
         return dict(DEFAULT_FACE)
     return {}
+
+
+def _plain(value: Any) -> Any:
+    """A value of TOML's types: numpy scalars and arrays as numbers and lists, tuples as lists, paths as text."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):  # numpy scalar or array
+        return _plain(value.tolist())
+    return value
+
+
+def override_lines(overrides: Overrides) -> list[str]:
+    """Overrides as ``--set``'s ``key=value`` lines: a mapping's values written as TOML, one string kept whole."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, str):
+        return [overrides]
+    if isinstance(overrides, Mapping):
+        lines = []
+        for key, value in overrides.items():
+            try:
+                lines.append(f"{key}={_toml_value(_plain(value))}")
+            except TypeError:
+                raise CaseError(f"case: override {key}: {value!r} ({type(value).__name__}) is not a case value "
+                                "(a number, true/false, text, or a list or table of them)") from None
+        return lines
+    return [str(o) for o in overrides]
 
 
 def apply_overrides(data: dict, overrides: Iterable[str], prefix: str = "case") -> set[str]:
