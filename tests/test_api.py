@@ -164,6 +164,36 @@ def test_a_temporary_run_is_removed_on_close():
     assert not path.exists()
 
 
+def test_a_temporary_run_is_removed_when_its_result_is_collected():
+    import gc
+    result = hydroelastic.run("hydrostatic", overrides={"time.end": 0.001, "output.figures": False})
+    path = result.path
+    assert path.is_dir()
+    del result
+    gc.collect()
+    assert not path.exists()
+
+
+def test_run_takes_a_case_with_overrides_and_reports_bad_arguments(tmp_path):
+    from hydroelastic.api import OutputFolderError, _as_case
+    case = hydroelastic.load_case("cylinder-entry")
+    moved = _as_case(case, {"bodies.0.velocity": [0.0, -1.5], "time.end": 0.01})
+    assert moved.bodies[0].velocity == (0.0, -1.5) or list(moved.bodies[0].velocity) == [0.0, -1.5]
+    assert moved.time.end == 0.01 and moved.grid.dx == case.grid.dx == 0.006   # the quick preset kept
+    assert _as_case(case, None) is case
+    with pytest.raises(hydroelastic.CaseError, match="bodies.0.spacing"):
+        hydroelastic.run(case, tmp_path / "x", overrides={"bodies.0.spacing": -1.0})
+    with pytest.raises(TypeError, match="not int"):
+        hydroelastic.run(3)
+    with pytest.raises(ValueError, match="give out"):
+        hydroelastic.run("hydrostatic", resume=True)
+    (tmp_path / "a-file").write_text("")
+    with pytest.raises(OutputFolderError, match="a-file") as info:
+        hydroelastic.run("hydrostatic", tmp_path / "a-file" / "run")
+    assert info.value.disk_full is False and isinstance(info.value, OSError)
+    assert not (tmp_path / "x").exists() or not any((tmp_path / "x").iterdir())
+
+
 # ------------------------------------------------------------------ bodies and gauges, without a solver
 def _body_run(path: Path) -> Path:
     """A hand-written run directory with one body, two gauges and a body particle file."""
@@ -215,3 +245,22 @@ def test_missing_files_are_clear_errors(tmp_path):
         RunResult(run.path).series  # noqa: B018
     with pytest.raises(FileNotFoundError):
         RunResult(run.path).particles()[0]
+
+
+def test_the_cli_runs_and_plots_through_the_api(tmp_path, monkeypatch, capsys):
+    from hydroelastic import api
+    from hydroelastic.cli import main
+    calls = []
+
+    def execute(case, out, progress=False, resume=False):
+        calls.append((case.name, Path(out), progress, resume))
+        return {"steps": 7, "time": case.time.end}
+    monkeypatch.setattr(api, "execute", execute)
+    assert main(["run", "hydrostatic", "--set", "time.end=0.01", "--out", str(tmp_path / "r"), "--quiet"]) == 0
+    assert calls == [("hydrostatic", tmp_path / "r", False, False)]
+    assert capsys.readouterr().out == f"results in {tmp_path / 'r'}\n"
+    drawn = []
+    monkeypatch.setattr(RunResult, "make_figures", lambda self: drawn.append(self.path) or [self.path / "f.png"])
+    (tmp_path / "r" / "series.csv").write_text("time\n0.0\n")
+    assert main(["plot", str(tmp_path / "r")]) == 0
+    assert drawn == [tmp_path / "r"] and capsys.readouterr().out == f"{tmp_path / 'r' / 'f.png'}\n"

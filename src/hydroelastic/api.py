@@ -14,6 +14,7 @@ mapping or as ``key=value`` strings; values are in the case file's SI units (m, 
 from __future__ import annotations
 
 import os
+import shutil
 import tempfile
 import warnings
 from pathlib import Path
@@ -82,25 +83,24 @@ def run(case: Case | str | os.PathLike, out: str | os.PathLike | None = None, *,
     free space looks too small for the checkpoints.
     """
     case = _as_case(case, overrides)
-    temporary = None
-    if out is None:
+    temporary = out is None
+    if temporary:
         if resume:
             raise ValueError("resume=True continues the run in an existing out directory: give out")
-        temporary = tempfile.TemporaryDirectory(prefix=f"hydroelastic-{case.name}-")
-        out = temporary.name
+        out = tempfile.mkdtemp(prefix=f"hydroelastic-{case.name}-")
     out = Path(out)
     problem, warning = check_output_folder(out, case)
     if problem is not None:
-        if temporary is not None:
-            temporary.cleanup()
+        if temporary:
+            shutil.rmtree(out, ignore_errors=True)
         raise OutputFolderError(problem.message, problem.disk_full)
     if warning is not None:
         warnings.warn(warning, ResourceWarning, stacklevel=2)
     try:
         summary = execute(case, out, progress=progress, resume=resume)
     except BaseException:
-        if temporary is not None:
-            temporary.cleanup()
+        if temporary:
+            shutil.rmtree(out, ignore_errors=True)
         raise
     summary = {k: v for k, v in summary.items() if k not in ("out_dir", "figures")}
     return RunResult(out, case=case, summary=summary, temporary=temporary)

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
+import shutil
+import weakref
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator
@@ -190,8 +191,11 @@ class RunResult:
     """
 
     def __init__(self, path: str | os.PathLike, *, case: Any = None, summary: dict | None = None,
-                 temporary: tempfile.TemporaryDirectory | None = None):
-        """Open the run directory ``path``; ``case`` and ``summary`` spare reading them when already known."""
+                 temporary: bool = False):
+        """Open the run directory ``path``; ``case`` and ``summary`` spare reading them when already known.
+
+        ``temporary``: the directory is removed by :meth:`close` or when the result is garbage-collected.
+        """
         self.path = Path(path)
         if not self.path.is_dir():
             raise RunFileError(f"{self.path} is not a directory: not a run directory")
@@ -203,7 +207,7 @@ class RunResult:
         self._summary = summary
         self._series: dict[str, np.ndarray] | None = None
         self._pvd: list[tuple[float, int, Path]] | None = None
-        self._temporary = temporary
+        self._remove = weakref.finalize(self, shutil.rmtree, str(self.path), True) if temporary else None
 
     def __repr__(self) -> str:
         return f"RunResult({str(self.path)!r})"
@@ -211,9 +215,8 @@ class RunResult:
     # ------------------------------------------------------------------ the temporary directory
     def close(self) -> None:
         """Remove the run's directory if :func:`hydroelastic.run` made it temporary (``out=None``); else nothing."""
-        if self._temporary is not None:
-            self._temporary.cleanup()
-            self._temporary = None
+        if self._remove is not None:
+            self._remove()
 
     def __enter__(self) -> "RunResult":
         return self
