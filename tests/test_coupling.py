@@ -673,6 +673,89 @@ def test_the_dominant_strain_frequency_is_the_ringing_not_the_slow_deflection():
     strains[0] = 0.0  # impact at the first sample
     spectrum = strain_spectrum(t, strains)
     assert spectrum["dominant_hz"] == pytest.approx(290.0, rel=0.02)
+    assert spectrum["warning"] is None and spectrum["cycles"] == pytest.approx(29.0, rel=0.02)
+
+
+def _zero_crossing_frequency(t, x):
+    """Frequency of x from its zero crossings (linear between samples): a straight line fitted to the
+    crossing times against their count is half a period per crossing (averages the crossings' jitter)."""
+    i = np.flatnonzero(np.sign(x[:-1]) * np.sign(x[1:]) < 0)
+    crossings = t[i] - x[i] * (t[i + 1] - t[i]) / (x[i + 1] - x[i])
+    return 1.0 / (2.0 * np.polyfit(np.arange(len(crossings)), crossings, 1)[0])
+
+
+# a slow drift and a ringing: the thin ring of issue 29 (155 Hz) and the cylinder entry's wet n = 2 mode (485 Hz)
+TWO_TONES = [(20.0, 155.0), (30.0, 485.0)]
+RECORDS = [0.02, 0.03, 0.05, 0.1]  # s, sampled at the cylinder entry's output interval (2e-4 s)
+
+
+@pytest.mark.parametrize("drift_hz, ring_hz", TWO_TONES)
+@pytest.mark.parametrize("record", RECORDS)
+def test_the_dominant_strain_frequency_is_the_ringing_of_a_two_tone_record_of_any_length(drift_hz, ring_hz, record):
+    # issue 29: a 155 Hz ringing in a 0.03 s record (4.6 cycles) was skipped for a 458 Hz peak by the former
+    # five-cycle rule. Drift 0.6 of the ringing's amplitude, so that the ringing owns the detrended record's
+    # zero crossings. Tolerances in units of the resolution 1/T (T the window after impact):
+    # * the tone, 0.1/T: the parabola through the log amplitudes of the 4x-padded Hann spectrum places an
+    #   isolated tone to well under 0.01/T; the drift's and the negative frequency's leakage move it, by up to
+    #   0.06/T where the ringing makes 3 cycles (measured over 16 drift phases);
+    # * the zero crossings, 0.3/T: the drift's leftover after the cubic shifts each crossing by up to
+    #   asin(0.6)/omega; the fitted line averages that, to 0.25/T at worst (measured, 16 phases)
+    from hydroelastic.post.body_figures import RESOLVED_CYCLES, detrend_cubic, strain_spectrum
+    t = np.arange(0.0, record - 1e-12, 2e-4)
+    for phase in np.linspace(0.0, 2.0 * np.pi, 4, endpoint=False):
+        x = 100e-6 * np.sin(2 * np.pi * ring_hz * t) + 60e-6 * np.sin(2 * np.pi * drift_hz * t + phase)
+        x[0] = 0.0  # the impact at the first sample
+        spectrum = strain_spectrum(t, x[:, None])
+        window = spectrum["window_s"]
+        assert window == pytest.approx(record, abs=6e-4)  # less the samples under IMPACT_FRACTION (up to 2)
+        assert spectrum["drift_limit_hz"] == pytest.approx(2.0 / window)
+        f = spectrum["dominant_hz"]
+        assert abs(f - ring_hz) < 0.1 / window
+        assert abs(f - _zero_crossing_frequency(t, detrend_cubic(t, x[:, None])[:, 0])) < 0.3 / window
+        assert spectrum["cycles"] == pytest.approx(f * window)
+        # the warning exactly where the record is too short: only 155 Hz in 0.02 s (3.0 cycles)
+        assert (spectrum["warning"] is not None) == (ring_hz * window < RESOLVED_CYCLES)
+        assert (spectrum["warning"] is not None) == (ring_hz == 155.0 and record == 0.02)
+
+
+@pytest.mark.parametrize("drift_hz, ring_hz", TWO_TONES)
+@pytest.mark.parametrize("record", [0.02, 0.03, 0.05])
+def test_a_drift_larger_than_the_ringing_but_slower_than_the_drift_limit_is_not_the_dominant_frequency(
+        drift_hz, ring_hz, record):
+    # a drift three times the ringing making at most 1.5 cycles in the record (slower than the 1.75 cycles
+    # whose leftover after the cubic peaks below the drift limit): the ringing is still the answer, to 0.1/T
+    # (measured 0.06/T at worst over 16 phases). No zero crossings: the drift's leftover can exceed the ringing.
+    from hydroelastic.post.body_figures import RESOLVED_CYCLES, strain_spectrum
+    t = np.arange(0.0, record - 1e-12, 2e-4)
+    for phase in np.linspace(0.0, 2.0 * np.pi, 4, endpoint=False):
+        x = 100e-6 * np.sin(2 * np.pi * ring_hz * t) + 300e-6 * np.sin(2 * np.pi * drift_hz * t + phase)
+        x[0] = 0.0
+        spectrum = strain_spectrum(t, x[:, None])
+        assert abs(spectrum["dominant_hz"] - ring_hz) < 0.1 / spectrum["window_s"]
+        assert (spectrum["warning"] is not None) == (ring_hz * spectrum["window_s"] < RESOLVED_CYCLES)
+
+
+def test_a_record_too_short_for_the_ringing_warns_instead_of_reporting_another_peak():
+    # a 155 Hz ringing in 0.01 s (1.55 cycles) lies below the drift limit (204 Hz): the tallest peak above it,
+    # 416 Hz, is its sidelobe (3.8 % of it). In 0.015 s (2.3 cycles) the ringing is above the limit but within
+    # the window's main lobe of it (fewer than RESOLVED_CYCLES): reported, with the warning. A drift making
+    # 3 cycles, three times the ringing, is the tallest peak of a 0.1 s record: reported with the warning too.
+    from hydroelastic.post.body_figures import strain_spectrum
+    for record, f_expected in [(0.01, None), (0.012, None), (0.015, 144.0)]:
+        t = np.arange(0.0, record - 1e-12, 2e-4)
+        x = 100e-6 * np.sin(2 * np.pi * 155.0 * t) + 60e-6 * np.sin(2 * np.pi * 20.0 * t + 1.0)
+        x[0] = 0.0
+        spectrum = strain_spectrum(t, x[:, None])
+        assert "too short" in spectrum["warning"]
+        if f_expected is None:
+            assert spectrum["dominant_hz"] is None and spectrum["cycles"] is None
+        else:  # the ringing's peak, pulled down 11 Hz (0.16/T) by the drift's main lobe it lies in
+            assert spectrum["dominant_hz"] == pytest.approx(f_expected, abs=2.0)
+    t = np.arange(0.0, 0.1, 2e-4)
+    x = 100e-6 * np.sin(2 * np.pi * 485.0 * t) + 300e-6 * np.sin(2 * np.pi * 30.0 * t + 1.0)
+    x[0] = 0.0
+    spectrum = strain_spectrum(t, x[:, None])
+    assert spectrum["cycles"] < 4.0 and "too short" in spectrum["warning"]
 
 
 def test_floating_box_equilibrium_fit_recovers_the_level_or_fails_loudly(monkeypatch):
@@ -695,3 +778,30 @@ def test_floating_box_equilibrium_fit_recovers_the_level_or_fails_loudly(monkeyp
     monkeypatch.setattr(scipy.optimize, "curve_fit", lambda *a, **k: (np.array([0.2, 0, 0, 1, 0]), None))
     with pytest.raises(RuntimeError, match="outside the range"):
         equilibrium(t, x)
+
+
+@pytest.mark.parametrize("record, warned", [(0.03, False), (0.02, True)])
+def test_the_summary_reports_the_strain_frequency_with_its_cycles_drift_limit_and_warning(tmp_path, record, warned):
+    # body_summary's entries (what summary.json and the run log carry) and the spectrum figure, from a
+    # series.csv holding the thin ring's 155 Hz ringing on a 20 Hz drift: 4.6 cycles in 0.03 s (no warning),
+    # 3.0 cycles in 0.02 s (the warning)
+    import json
+
+    from hydroelastic.post.body_figures import body_summary, plot_strains
+    t = np.arange(0.0, record - 1e-12, 2e-4)
+    ring = 100e-6 * np.sin(2 * np.pi * 155.0 * t)
+    drift = 60e-6 * np.sin(2 * np.pi * 20.0 * t + 1.0)
+    drift -= drift[0]
+    rows = ["time,ring.y,ring.vy,gauge1.strain,gauge2.strain"]
+    for a, b, c in zip(t, ring + drift, 0.5 * drift - ring):
+        rows.append(",".join(repr(float(v)) for v in (a, 0.5 - 2.8 * a, -2.8, b, c)))
+    (tmp_path / "series.csv").write_text("\n".join(rows) + "\n")
+    summary = json.loads(json.dumps(body_summary(tmp_path)))  # all of it JSON
+    window = summary["strain_window_s"]
+    assert abs(summary["strain_dominant_frequency_hz"] - 155.0) < 0.1 / window
+    assert summary["strain_dominant_cycles"] == pytest.approx(summary["strain_dominant_frequency_hz"] * window)
+    assert summary["strain_drift_limit_hz"] == pytest.approx(2.0 / window)
+    assert (summary["strain_frequency_warning"] is not None) == warned
+    made = plot_strains(tmp_path, tmp_path)
+    assert [p.name for p in made] == ["strain.png", "strain_spectrum.png"]
+    assert all(p.stat().st_size > 10_000 for p in made)

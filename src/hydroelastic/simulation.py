@@ -409,10 +409,14 @@ def run_case(case, out_dir: Path, progress: bool = True, resume: bool = False,
         from .post.body_figures import body_summary
         extra = body_summary(out_dir)
         summary.update(extra)
-        if "strain_dominant_frequency_hz" in extra:
-            sim.log(f"strain: dominant frequency {extra['strain_dominant_frequency_hz']:.1f} Hz after impact at "
-                    f"t = {extra['impact_time_s']:.4g} s; largest |strain| {extra['max_abs_strain']:.3g} at gauge "
-                    f"{extra['max_strain_gauge']} (t = {extra['max_strain_time_s']:.4g} s)")
+        if extra.get("strain_dominant_frequency_hz") is not None:
+            sim.log(f"strain: dominant frequency {extra['strain_dominant_frequency_hz']:.1f} Hz "
+                    f"({extra['strain_dominant_cycles']:.1f} cycles in the {1e3 * extra['strain_window_s']:.1f} ms "
+                    f"after impact at t = {extra['impact_time_s']:.4g} s; drift below "
+                    f"{extra['strain_drift_limit_hz']:.0f} Hz); largest |strain| {extra['max_abs_strain']:.3g} "
+                    f"at gauge {extra['max_strain_gauge']} (t = {extra['max_strain_time_s']:.4g} s)")
+        if extra.get("strain_frequency_warning"):
+            sim.log(f"warning: strain: {extra['strain_frequency_warning']}")
     if case.references:
         from .post.references import describe, reference_summary
         summary["references"] = reference_summary(out_dir, case.references)

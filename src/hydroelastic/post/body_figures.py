@@ -2,8 +2,8 @@
 
 * ``<body>_motion.png``: the centre of gravity's vertical position and velocity against time;
 * ``strain.png``: every gauge's strain history;
-* ``strain_spectrum.png``: the amplitude spectrum of the strain after impact (Hann window, mean
-  removed), with the dominant frequency marked;
+* ``strain_spectrum.png``: the amplitude spectrum of the strain after impact (Hann window, cubic
+  drift removed), with the drift limit shaded and the dominant frequency and its cycles marked;
 * ``<body>_snapshots.png``: the splash (liquid fraction) around the body with its particles
   coloured by hoop strain, at a few field-output times.
 """
@@ -21,8 +21,17 @@ from .plotting import pyplot
 
 #: strain above this fraction of its largest magnitude marks the impact (start of the spectrum window)
 IMPACT_FRACTION = 0.05
-#: the dominant strain frequency makes at least this many cycles in the record after impact
-MIN_CYCLES = 5.0
+#: the drift limit: frequencies making fewer than this many cycles in the window after impact are the
+#: record's drift, not a ringing (a least-squares cubic and the Hann window leave anything slower than
+#: 1.75 cycles per window as a bump at 1.6-2.0 cycles, whatever its phase: measured over 12 phases)
+DRIFT_CYCLES = 2.0
+#: a peak making fewer cycles than this in the window is reported with a warning: the Hann window's main
+#: lobe is 2/T either side of a tone, so a peak within 2/T of the drift limit shares its bins with the drift
+RESOLVED_CYCLES = DRIFT_CYCLES + 2.0
+#: a peak lower than this fraction of the spectrum's tallest amplitude at or below the drift limit may be the
+#: drift's sidelobe, not a tone (a Hann window's highest sidelobe is 2.7 % of its main lobe; measured 3.6-3.8 %
+#: for a 155 Hz ringing of 1.5-1.9 cycles, below the limit, after the cubic)
+LEAKAGE_FRACTION = 0.1
 
 
 def body_names(columns) -> list[str]:
@@ -41,16 +50,33 @@ def gauge_columns(columns) -> list[str]:
 
 
 def strain_spectrum(time, strains: np.ndarray) -> dict | None:
-    """Amplitude spectrum of gauge strains (T, G) after impact: frequencies (Hz), amplitudes, dominant (Hz).
+    """Amplitude spectrum of gauge strains (T, G) after impact and its dominant frequency.
 
-    The window starts where any gauge first exceeds IMPACT_FRACTION of the largest |strain|;
-    each gauge's slow part over it (a least-squares cubic in time: the quasi-static strain that
-    decays after the impact) is removed and a Hann window applied; the spectra are summed over
-    the gauges (amplitudes add, so a mode seen by every gauge stands out). The dominant
-    frequency is the highest local peak of the sum among the frequencies that make at least
-    MIN_CYCLES cycles in the window (the slow deflection of a decelerating body, 15-35 Hz in a
-    0.1 s record of the cylinder entry, is no ringing; the slope of a leftover drift at the low
-    end is not a peak either).
+    Returns ``frequency`` (Hz), ``amplitude`` (summed over the gauges), ``dominant_hz`` (None where
+    no peak lies above the drift limit), ``cycles`` (dominant_hz times the window), ``drift_limit_hz``,
+    ``warning`` (a sentence, or None), ``impact_time`` and ``window_s``; None without a usable record.
+
+    The rule, and why:
+
+    * the window starts where any gauge first exceeds IMPACT_FRACTION of the largest |strain| and
+      runs to the end of the record, T = N dt long on the series' (resampled, uniform) clock;
+    * each gauge's drift over it, a least-squares cubic in time (the quasi-static strain that decays
+      after the impact, the slow deflection of a decelerating body), is removed and a Hann window
+      applied; the gauges' amplitude spectra are summed (a mode that every gauge sees stands out);
+    * the drift limit is f_low = DRIFT_CYCLES / T: whatever the cubic leaves of content slower than
+      about 1.75 cycles per window peaks at 1.6-2.0 cycles (any phase), so a peak at or below 2
+      cycles cannot be told from the drift. The slow deflection of the paper-resolution cylinder
+      entry (15-35 Hz content decaying over a 0.1 s record) is drift by this rule; a 155 Hz ringing
+      in a 0.03 s record (4.7 cycles) is not, where the former rule (five cycles: 167 Hz) skipped it;
+    * the dominant frequency is the tallest local peak of the summed spectrum above f_low, located
+      between the bins of the 4x zero-padded spectrum by a parabola through the log amplitudes of
+      the peak bin and its neighbours (exact for a Gaussian lobe; well under 1 % of 1/T for Hann);
+    * no other peak is put in its place: where the peak makes fewer than RESOLVED_CYCLES cycles in
+      the window (it lies within the Hann main lobe, 2/T, of the drift limit, so the drift's leakage
+      shares its bins) ``warning`` says the record is too short to resolve it; where no peak lies
+      above f_low at all, or the tallest is lower than LEAKAGE_FRACTION of the spectrum at or below
+      f_low (it may be the sidelobe of a ringing too slow for the record: a 155 Hz tone in 0.01 s
+      leaves one at 416 Hz), ``dominant_hz`` and ``cycles`` are None and ``warning`` says why.
     """
     t = np.asarray(time, dtype=float)
     s = np.asarray(strains, dtype=float).reshape(len(t), -1)
@@ -66,30 +92,65 @@ def strain_spectrum(time, strains: np.ndarray) -> dict | None:
     # resample on a uniform clock (series rows may be uneven at the end of a run)
     dt = float(np.median(np.diff(t)))
     uniform = np.arange(t[0], t[-1] + 0.5 * dt, dt)
-    su = np.column_stack([np.interp(uniform, t, s[:, g]) for g in range(s.shape[1])])
-    tau = (uniform - uniform[0]) / max(uniform[-1] - uniform[0], dt) * 2.0 - 1.0
-    basis = np.vander(tau, 4)  # cubic in the window's normalised time
-    su -= basis @ np.linalg.lstsq(basis, su, rcond=None)[0]
+    su = detrend_cubic(uniform, np.column_stack([np.interp(uniform, t, s[:, g]) for g in range(s.shape[1])]))
     window = np.hanning(len(uniform))[:, None]
     n = 4 * len(uniform)  # zero padding interpolates the spectrum between its bins
     amplitude = np.abs(np.fft.rfft(su * window, n=n, axis=0)).sum(axis=1) * 2.0 / window.sum()
     freqs = np.fft.rfftfreq(n, dt)
-    # the lowest bins hold the window's own leakage of a slow drift: skip what the record cannot resolve
-    usable = freqs >= MIN_CYCLES / (uniform[-1] - uniform[0] + dt)
-    if not usable.any():
-        return None
-    idx = np.flatnonzero(usable)
+    duration = len(uniform) * dt
+    f_low = DRIFT_CYCLES / duration
+    out = {"frequency": freqs, "amplitude": amplitude, "dominant_hz": None, "cycles": None,
+           "drift_limit_hz": float(f_low), "warning": None, "impact_time": float(t[0]),
+           "window_s": float(duration)}
     a = amplitude
-    peaks = idx[(idx > 0) & (idx < len(a) - 1)]
-    peaks = peaks[(a[peaks] > a[peaks - 1]) & (a[peaks] >= a[peaks + 1])]
-    pool = peaks if peaks.size else idx
-    k = int(pool[np.argmax(a[pool])])
-    return {"frequency": freqs, "amplitude": amplitude, "dominant_hz": float(freqs[k]),
-            "impact_time": float(t[0]), "window_s": float(uniform[-1] - uniform[0])}
+    k = np.arange(1, len(a) - 1)
+    k = k[(a[k] > a[k - 1]) & (a[k] >= a[k + 1])]
+    located = [(float(a[i]), _parabolic_peak(freqs, a, i)) for i in k]
+    located = [(amp, f) for amp, f in located if f > f_low]
+    if not located:
+        out["warning"] = (f"no spectral peak above the drift limit {f_low:.0f} Hz ({DRIFT_CYCLES:g} cycles in the "
+                          f"{1e3 * duration:.1f} ms after impact): the record is too short to resolve a ringing")
+        return out
+    height, f = max(located)
+    cycles = f * duration
+    drift = float(a[freqs <= f_low].max())
+    if height < LEAKAGE_FRACTION * drift:
+        out["warning"] = (f"the tallest spectral peak above the drift limit {f_low:.0f} Hz, {f:.0f} Hz, is "
+                          f"{100 * height / drift:.1f} % of the drift below it, no more than that drift's leakage: "
+                          f"the {1e3 * duration:.1f} ms after impact are too short to resolve a ringing")
+        return out
+    out["dominant_hz"], out["cycles"] = float(f), float(cycles)
+    if cycles < RESOLVED_CYCLES:
+        out["warning"] = (f"the dominant strain frequency {f:.0f} Hz makes only {cycles:.1f} cycles in the "
+                          f"{1e3 * duration:.1f} ms after impact (fewer than {RESOLVED_CYCLES:g}: within the window's "
+                          f"main lobe of the drift limit {f_low:.0f} Hz): the record is too short to resolve it")
+    return out
+
+
+def detrend_cubic(time, x: np.ndarray) -> np.ndarray:
+    """x (T, G) less its least-squares cubic in time over the record (the drift of strain_spectrum)."""
+    u = np.asarray(time, dtype=float)
+    tau = (u - u[0]) / max(u[-1] - u[0], np.finfo(float).tiny) * 2.0 - 1.0
+    basis = np.vander(tau, 4)  # cubic in the window's normalised time
+    return x - basis @ np.linalg.lstsq(basis, x, rcond=None)[0]
+
+
+def _parabolic_peak(freqs, amplitude, i: int) -> float:
+    """The frequency of the peak at bin i, from a parabola through the log amplitudes of bins i-1, i, i+1."""
+    lo, mid, hi = np.log(np.maximum(amplitude[i - 1:i + 2], np.finfo(float).tiny))
+    curvature = lo - 2.0 * mid + hi
+    shift = 0.5 * (lo - hi) / curvature if curvature < 0.0 else 0.0
+    return float(freqs[i] + shift * (freqs[1] - freqs[0]))
 
 
 def body_summary(run_dir) -> dict:
-    """Numbers a user asks of a body run: dominant strain frequency (Hz), peak strain and gauge, deepest point."""
+    """Numbers a user asks of a body run: dominant strain frequency (Hz), peak strain and gauge, deepest point.
+
+    The strain frequency's entries (strain_spectrum's rule): ``strain_dominant_frequency_hz`` (null where the
+    record cannot resolve one), ``strain_dominant_cycles`` (it times the window), ``strain_drift_limit_hz``,
+    ``strain_window_s`` (the record after impact), ``strain_frequency_warning`` (a sentence, or null) and
+    ``impact_time_s``.
+    """
     data = read_series(Path(run_dir) / "series.csv")
     out: dict = {}
     gauges = gauge_columns(data)
@@ -98,6 +159,10 @@ def body_summary(run_dir) -> dict:
         spec = strain_spectrum(data["time"], s)
         if spec is not None:
             out["strain_dominant_frequency_hz"] = spec["dominant_hz"]
+            out["strain_dominant_cycles"] = spec["cycles"]
+            out["strain_drift_limit_hz"] = spec["drift_limit_hz"]
+            out["strain_window_s"] = spec["window_s"]
+            out["strain_frequency_warning"] = spec["warning"]
             out["impact_time_s"] = spec["impact_time"]
         i, g = np.unravel_index(int(np.argmax(np.abs(s))), s.shape)
         out["max_abs_strain"] = float(abs(s[i, g]))
@@ -171,12 +236,18 @@ def plot_strains(run_dir: Path, out: Path) -> list[Path]:
     if spec is not None:
         fig, ax = plt.subplots(figsize=(7, 3.8), layout="constrained")
         ax.plot(spec["frequency"], 1e6 * spec["amplitude"], lw=1.3)
-        ax.axvline(spec["dominant_hz"], color="C3", ls="--", lw=1)
-        ax.set_xlim(0, min(spec["frequency"][-1], 8 * spec["dominant_hz"]))
+        ax.axvspan(0.0, spec["drift_limit_hz"], color="0.85", lw=0)  # the drift, below its limit
+        if spec["dominant_hz"] is not None:
+            ax.axvline(spec["dominant_hz"], color="C3", ls="--", lw=1)
+            found = f"dominant {spec['dominant_hz']:.0f} Hz, {spec['cycles']:.1f} cycles"
+        else:
+            found = "no dominant frequency resolved"
+        top = 8 * (spec["dominant_hz"] or spec["drift_limit_hz"])
+        ax.set_xlim(0, min(spec["frequency"][-1], top))
         ax.set_xlabel("frequency (Hz)")
         ax.set_ylabel("amplitude, summed over gauges (micro-strain)")
-        ax.set_title(f"strain spectrum after impact (t >= {spec['impact_time']:.4f} s): "
-                     f"dominant {spec['dominant_hz']:.0f} Hz")
+        ax.set_title(f"strain spectrum after impact (t >= {spec['impact_time']:.4f} s): {found}"
+                     + (" (record too short)" if spec["warning"] else ""), fontsize=10)
         ax.grid(alpha=0.3)
         made.append(out / "strain_spectrum.png")
         fig.savefig(made[-1], dpi=110)
