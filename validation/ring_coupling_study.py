@@ -83,7 +83,10 @@ def part_entry() -> list[dict]:
                      "max_strain_gauge": summary["max_strain_gauge"],
                      "t": [float(r["time"]) for r in data],
                      "gauge1": [1e6 * float(r["gauge1.strain"]) for r in data]})
-        print(f"{label}: dominant {summary['strain_dominant_frequency_hz']:.0f} Hz, "
+        frequency = summary["strain_dominant_frequency_hz"]
+        dominant = "not resolved" if frequency is None else f"{frequency:.0f} Hz"
+        warning = summary.get("strain_frequency_warning")
+        print(f"{label}: dominant {dominant}{f' ({warning})' if warning else ''}, "
               f"largest strain {1e6 * summary['max_abs_strain']:.0f} microstrain ({summary['max_strain_gauge']})",
               flush=True)
     (OUT / "entry.json").write_text(json.dumps([{k: v for k, v in r.items() if k not in ("t", "gauge1")}
