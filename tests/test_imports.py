@@ -27,7 +27,7 @@ LAYERS = [
     ("config", "io"),
     ("cases",),
     ("simulation", "post"),
-    ("api",),           # the Python API: load, run (simulation), open a run (post); the CLI's way in
+    ("api", "sweep"),   # the Python API: load, run (simulation), open a run (post); the CLI's way in; sweeps of runs
     ("verification",),
     ("cli", "__main__"),
 ]

@@ -1,7 +1,8 @@
-"""The command line: ``hydroelastic run | cases | plot | verify``.
+"""The command line: ``hydroelastic run | sweep | cases | plot | verify``.
 
 ``run`` and ``plot`` go through the Python API (:mod:`hydroelastic.api`, docs/api.md): the same loading,
-output-folder check, solver call and run-directory reader as ``hydroelastic.run`` / ``open_run``.
+output-folder check, solver call and run-directory reader as ``hydroelastic.run`` / ``open_run``;
+``sweep`` is :mod:`hydroelastic.sweep` (planning, validation, the worker processes, sweep.csv).
 """
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ exit codes:
   0  success (all verification metrics passed)
   1  bad input (case file, --set, arguments, an output folder that cannot be created or written) or a failed run
   2  the run diverged (time step fell below time.min_dt)
-  3  interrupted (Ctrl-C or SIGTERM: a checkpoint is written; resume with --resume RUN_DIR)
+  3  interrupted (Ctrl-C or SIGTERM: a checkpoint is written; resume with --resume RUN_DIR,
+     a sweep by running it again)
   4  verification failed (some metric outside its tolerance)
   5  the disk filled up (or the output became unwritable) during the run, or is full at the start:
      the last good checkpoint is kept; free some space and resume with --resume RUN_DIR
@@ -29,6 +31,7 @@ exit codes:
 examples:
   hydroelastic cases
   hydroelastic run dam-break --set grid.dx=0.0057150 --set time.end=0.1
+  hydroelastic sweep dam-break --set fluids.1.density=998,1000 --set time.end=0.1 --jobs 2 --out runs/rho
   hydroelastic verify --quick --json verify.json
   hydroelastic plot runs/dam-break
 """
@@ -74,6 +77,26 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override a case value, e.g. --set grid.dx=0.005 --set fluids.1.density=998 (repeatable)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
     run.set_defaults(handler=cmd_run)
+
+    sweep = sub.add_parser("sweep", help="run a case for every combination of --set values, in parallel",
+                           epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+                           description="Every combination of the --set lists (or the lists side by side with\n"
+                           "--zip), one run directory each in DIR named after its values, up to --jobs at a\n"
+                           "time; DIR/sweep.csv has the summary numbers against the values. Every combination\n"
+                           "is validated before anything runs. Run it again to keep the finished runs and\n"
+                           "resume the interrupted ones.")
+    sweep.add_argument("case", metavar="CASE", help="built-in case name (see 'hydroelastic cases') or a .toml path")
+    sweep.add_argument("--set", dest="overrides", metavar="KEY=V1,V2,...", action="append", default=[],
+                       help="values of a case key to sweep, split on commas outside brackets and quotes "
+                       "(--set bodies.0.inner_radius=0.06,0.07); one value sets it in every run (repeatable)")
+    sweep.add_argument("--zip", dest="zip_values", action="store_true",
+                       help="pair the swept lists (of one length) instead of taking every combination")
+    sweep.add_argument("--jobs", metavar="N", type=int, default=1,
+                       help="runs at a time (default 1), each on cores / N threads unless numerics.threads is set")
+    sweep.add_argument("--out", metavar="DIR", type=Path, required=True, help="the sweep's directory")
+    sweep.add_argument("--plot", metavar="NAME", help="draw summary number NAME (e.g. "
+                       "strain_dominant_frequency_hz) against the first swept key into DIR/sweep-NAME.png")
+    sweep.set_defaults(handler=cmd_sweep)
 
     cases = sub.add_parser("cases", help="list the built-in cases, or show one", epilog=EPILOG,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -241,6 +264,31 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"  wall time: {time.perf_counter() - start:.1f} s")
     print(f"results in {out}")
     return EXIT_OK
+
+
+# ---------------------------------------------------------------------------------------- sweep
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``hydroelastic sweep CASE --set KEY=V1,V2 --out DIR``: hydroelastic.sweep's plan, runs, sweep.csv, figure."""
+    from hydroelastic.api import CaseError, OutputFolderError
+    from hydroelastic.sweep import SweepError, run_sweep
+
+    try:
+        outcome = run_sweep(args.case, args.overrides, args.out, jobs=args.jobs, zip_values=args.zip_values,
+                            plot=args.plot)
+    except (CaseError, SweepError) as exc:
+        _error(exc)
+        return EXIT_INPUT
+    except OutputFolderError as exc:
+        _error(exc)
+        return EXIT_DISK if exc.disk_full else EXIT_INPUT
+    done = sum(s in ("finished", "kept") for s in outcome.status.values())
+    print(f"{done} of {len(outcome.runs)} runs finished; {outcome.csv}"
+          + (f"; {outcome.figure}" if outcome.figure else ""))
+    if outcome.plot_error:
+        _error(outcome.plot_error)
+    if outcome.interrupted:
+        print("interrupted: run the same sweep again to resume", file=sys.stderr)
+    return outcome.exit_code
 
 
 # ---------------------------------------------------------------------------------------- cases
