@@ -379,7 +379,7 @@ def test_cylinder_entry_runs_through_the_cli_decelerates_and_rings(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     # a clear peak at the ring's wet ovalling mode: the SPH ring alone rings at 594 Hz (n = 2); water on
     # one side all round would lower that to 415 Hz (added-mass ratio 0.70, wet_ratio_theory), so a ring
-    # a little over half submerged lies between (measured 525 Hz to 0.04 s since the case's M12 takes the
+    # a little over half submerged lies between (measured 522 Hz to 0.04 s since the case's M12 takes the
     # fluid's pressure, 490-494 Hz to 0.04-0.05 s with the grid pressure, whose dipole in the wall softened it). The
     # bounds leave 5 % below the fully wetted value for the short record's coarse spectrum; 305 Hz, what the film of
     # compressible gas in the footprint gave before numerics.body_gas_compressible = false, fails.
