@@ -27,6 +27,7 @@ import numpy as np
 
 from ..io.series import read_series
 from ..io.vtk import PvdCollection, read_vti, read_vtp
+from .body_figures import body_names, gauge_columns
 
 __all__ = ["RunResult", "FluidField", "PointSet", "Snapshots", "RunFileError"]
 
@@ -279,7 +280,7 @@ class RunResult:
     @property
     def bodies(self) -> list[str]:
         """The names of the run's bodies (those with columns ``<body>.vy`` in the series), in case order."""
-        return [c[:-3] for c in self.series if c.endswith(".vy")]
+        return body_names(self.series)
 
     def body(self, name: str) -> dict[str, np.ndarray]:
         """One body's series: {'time': s, 'x', 'y'(, 'z'): m, 'vx', 'vy'(, 'vz'): m/s, 'fx', ...: N (N/m in 2D),
@@ -294,7 +295,7 @@ class RunResult:
     @property
     def gauges(self) -> dict[str, np.ndarray]:
         """Each strain gauge's strain history (1; the series' ``<gauge>.strain`` columns), by gauge name."""
-        return {c[:-len(".strain")]: v for c, v in self.series.items() if c.endswith(".strain")}
+        return {c[:-len(".strain")]: self.series[c] for c in gauge_columns(self.series)}
 
     # ------------------------------------------------------------------ fields and particles, by time
     def _entries(self) -> list[tuple[float, int, Path]]:
