@@ -409,6 +409,11 @@ BAD_BODIES = [
     (["bodies.0.ring_gauges.count=0"], "count"),
     (["preset=\"fine\""], "unknown preset"),
     (["bodies.0.spacing=0.00001"], "particles"),
+    (["bodies.0.contact.friction=-0.1"], "bodies.0.contact.friction = -0.1: must be at least 0"),
+    (["bodies.0.contact.restitution=0.05"], "bodies.0.contact.restitution = 0.05: must be at least 0.135335"),
+    (["bodies.0.contact.restitution=1.5"], "bodies.0.contact.restitution = 1.5: must be at most 1"),
+    (["bodies.0.contact.modulus=0"], "bodies.0.contact.modulus = 0: must be greater than 0 (Pa)"),
+    (["bodies.0.contact.stiffness=1e9"], "unknown key 'bodies.0.contact.stiffness'"),
 ]
 
 
@@ -642,13 +647,38 @@ density = 500.0
 
 
 def test_a_body_leaving_the_domain_stops_the_run_naming_it(tmp_path, capsys):
+    # through an open floor (an outflow face: no contact there) the bodies fall out of the domain
     from hydroelastic.cli import main
     case = tmp_path / "falling.toml"
-    case.write_text(SOLID_ONLY.replace("end = 0.2", "end = 1.0"))
+    case.write_text(SOLID_ONLY.replace("end = 0.2", "end = 1.0").replace(
+        "[[bodies]]", "[boundaries]\ny_low = { type = \"outflow\" }\n[[bodies]]", 1))
     assert main(["run", str(case), "--out", str(tmp_path / "run"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     # the ring (lowest point 0.7 m) reaches the floor first, at t = 0.378 s
     assert len(err) == 1 and "body 'ring' particle" in err[0] and "left the domain" in err[0]
+
+
+def test_bodies_falling_on_the_walls_bounce_off_them_and_off_each_other(tmp_path):
+    # the same case on its default walls, to 0.75 s: the ring lands in the corner of the floor and the right
+    # wall at t = 0.38 s, the stone on the floor at 0.39 s; the ring, coming back, strikes the stone at 0.63 s
+    # and pushes it to the left. The run reaches its end, each body bounces off the floor (its vertical
+    # velocity turns upward), and no particle's surface overlaps a wall or the other body by more than 0.1
+    # spacing (issue 32's bound; measured: at most 0.077 with a wall, 0.052 and 0.105 ring-stone, in the
+    # stone's and the ring's spacing; the pair's bound is 0.15 here, its stiffness the soft ring's in series
+    # with the stone's)
+    from hydroelastic.config.loader import loads_case
+    from hydroelastic.io.series import read_series
+    summary = run_case(loads_case(SOLID_ONLY.replace("end = 0.2", "end = 0.75")), tmp_path, progress=False)
+    assert summary["steps"] == 75
+    data = read_series(tmp_path / "series.csv")
+    first = data["time"] < 0.5
+    for name in ("stone", "ring"):
+        landed = int(np.argmin(data[f"{name}.y"][first]))
+        assert data[f"{name}.vy"][landed - 1] < 0.0 < np.max(data[f"{name}.vy"][landed:][:5]), name
+    assert np.allclose(data["stone.x"][first], 0.3, rtol=0, atol=1e-9) and np.min(data["stone.vx"]) < -0.3
+    for name, contact in summary["contact"].items():
+        assert 0.0 < contact["wall_overlap_max_spacings"] <= 0.1, name
+        assert 0.0 < contact["body_overlap_max_spacings"] <= 0.15, name
 
 
 def test_the_wet_ring_carries_the_water_added_mass_with_the_elastic_predictor():

@@ -20,7 +20,7 @@ EXPECTED = {
     "buoyancy", "channel-flow", "cip-advection", "colliding-rings", "cylinder-slamming", "dam-break",
     "dam-break-3d", "deformation-3d", "elastic-ring-wet", "floating-box", "hydrostatic", "lid-driven-cavity",
     "oscillating-plate", "plastic-bar", "rigid-body", "rigid-frame", "ring-in-air", "ring-vibration",
-    "single-vortex", "taylor-green", "wedge-slamming", "zalesak",
+    "single-vortex", "sliding-block", "taylor-green", "two-bodies", "wall-bounce", "wedge-slamming", "zalesak",
 }
 
 # cip-advection is run (and its numbers asserted one by one) in tests/test_cip.py

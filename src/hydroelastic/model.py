@@ -19,6 +19,7 @@ import numpy as np
 
 from . import model_state
 from .backend import set_threads
+from .coupling.contact import advance_bodies
 from .coupling.grid_transfer import (fluid_pressure_at_points, impose_solid_velocity, pressure_at_points,
                                      solid_fraction)
 from .fluid import cip, time_step
@@ -310,7 +311,7 @@ class Model:
         Postcondition: the bodies at t + dt, no fluid load on them.
         """
         with self._solid_threads():
-            return max((body.advance(dt) for body in self.bodies), default=0)
+            return advance_bodies(self.bodies, dt)
 
     def flow_velocity(self, dt: float, at: float) -> list[np.ndarray]:
         """Kinematic mode: the prescribed face velocities (m/s) at t + ``at`` dt (:attr:`prescribed_flow`).
@@ -447,7 +448,7 @@ class Model:
         with self._solid_threads():
             for body in self.bodies:
                 body.set_fluid_load(self.pressure_on(body))
-                substeps = max(substeps, body.advance(dt))
+            substeps = advance_bodies(self.bodies, dt)
         return substeps
 
     def pressure_on(self, body) -> np.ndarray:

@@ -44,9 +44,11 @@ def field_snapshot(model) -> dict[str, np.ndarray]:
 
 
 def body_point_data(body) -> dict[str, np.ndarray]:
-    """Per-particle output of a body: velocity (m/s), fluid force (N), pressure and von Mises stress (Pa), strain."""
+    """Per-particle output of a body: velocity (m/s), fluid and contact force (N), pressure and von Mises stress
+    (Pa), strain."""
     p = body.particles
-    data = {"velocity": p.velocities, "fluid_force": body.fluid_forces, "density": p.density}
+    data = {"velocity": p.velocities, "fluid_force": body.fluid_forces, "contact_force": body.contact_forces(),
+            "density": p.density}
     if body.solid is not None:
         from .solid.materials import von_mises
         from .solid.strain import principal_strains
@@ -346,6 +348,8 @@ class Simulation:
             summary["solid_substeps_mean"] = float(np.mean(substeps)) if substeps else 0.0
             summary["solid_substeps_max"] = int(max(substeps)) if substeps else 0
             summary["solid_particles"] = int(sum(b.particles.n for b in bodies))
+            # the contact's largest overlaps (issue 32 bounds them at 0.1 spacing)
+            summary["contact"] = {b.name: b.contact_summary() for b in bodies if b.contact is not None}
         if resumed_from is not None:
             summary["resumed_from"] = str(resumed_from)
         if bodies:

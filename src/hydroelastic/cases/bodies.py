@@ -8,6 +8,7 @@ import numpy as np
 from ..coupling.bodies import Body
 from ..rigid.body import Prescribed, RigidBody
 from ..solid import shapes
+from ..solid.contact import RIGID_CONTACT_SPEED, ContactLaw, box_walls
 from ..solid.materials import MATERIALS, FailureCriterion, Material
 from ..solid.particles import ParticleSet
 from ..solid.sph_solid import SPHSolid
@@ -101,8 +102,27 @@ def _constant_rate(motion, name: str, centre: np.ndarray, angular_velocity) -> P
     return Prescribed.constant_rate(start, motion.velocity)
 
 
-def build_body(spec, gravity) -> Body:
-    """One coupled Body from a validated ``[[bodies]]`` table; gravity (d,) m/s^2."""
+def contact_law(spec) -> ContactLaw:
+    """The body's ContactLaw: its [bodies.contact] keys, the modulus by default its Young's modulus (elastic)
+    or rho RIGID_CONTACT_SPEED^2 (rigid, prescribed)."""
+    c = spec.contact
+    modulus = c.modulus
+    if modulus is None:
+        modulus = (body_material(spec).youngs_modulus if spec.kind == "elastic"
+                   else spec.body_density * RIGID_CONTACT_SPEED ** 2)
+    return ContactLaw(modulus, c.friction, c.restitution)
+
+
+def contact_walls(case) -> list:
+    """The domain faces bodies touch: those of type 'wall' (free-slip or no-slip); open and periodic faces not."""
+    d = case.domain.dimension
+    faces = [f"{a}_{side}" for a in "xyz"[:d] for side in ("low", "high")
+             if getattr(case.boundaries, f"{a}_{side}") is None or getattr(case.boundaries, f"{a}_{side}").type == "wall"]
+    return box_walls(case.domain.lower, case.domain.upper, faces)
+
+
+def build_body(spec, gravity, walls=()) -> Body:
+    """One coupled Body from a validated ``[[bodies]]`` table; gravity (d,) m/s^2; ``walls`` it can touch."""
     positions, volumes = body_particles(spec)
     d = positions.shape[1]
     density = spec.body_density
@@ -149,7 +169,8 @@ def build_body(spec, gravity) -> Body:
             names += [gs.name for gs in spec.gauges]
         points, probe_names = surface_probe_points(spec)
         return Body(spec.name, "elastic", particles, h, solid=solid, gauges=gauges, gauge_names=names,
-                    surface_points=points, surface_names=probe_names, applied_forces=applied)
+                    surface_points=points, surface_names=probe_names, applied_forces=applied,
+                    contact=contact_law(spec), walls=list(walls))
     w = spec.angular_velocity
     kwargs = dict(velocity=particles.momentum() / np.sum(particles.mass),
                   angular_velocity=(float(w) if d == 2 else np.asarray(w, dtype=float)) if w is not None else None,
@@ -161,9 +182,11 @@ def build_body(spec, gravity) -> Body:
         kwargs["dofs"] = _prescribed_dofs(spec, centre, d)
     rigid = RigidBody.from_particles(particles.mass, particles.positions, **kwargs)
     points, probe_names = surface_probe_points(spec)
-    return Body(spec.name, spec.kind, particles, h, rigid=rigid, surface_points=points, surface_names=probe_names)
+    return Body(spec.name, spec.kind, particles, h, rigid=rigid, surface_points=points, surface_names=probe_names,
+                contact=contact_law(spec), walls=list(walls) if spec.kind == "rigid" else [])
 
 
 def build_bodies(case) -> list[Body]:
-    """Every body of a case, in case-file order."""
-    return [build_body(spec, case.domain.gravity) for spec in case.bodies]
+    """Every body of a case, in case-file order, touching the case's walls and each other."""
+    walls = contact_walls(case)
+    return [build_body(spec, case.domain.gravity, walls) for spec in case.bodies]

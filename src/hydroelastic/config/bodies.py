@@ -112,6 +112,28 @@ class LoadSpec(SpecModel):
     force: list[float] = spec_field(unit="N", doc="total force on those particles (2D: N per metre of depth)")
 
 
+#: hydroelastic.solid.contact's DEFAULT_RESTITUTION and MIN_RESTITUTION (exp(-2), critical damping), written out
+#: here so that reading a case loads no solver (the solid package compiles kernels); tests/test_contact.py holds
+#: them equal
+DEFAULT_RESTITUTION = 0.5
+MIN_RESTITUTION = math.exp(-2.0)
+
+
+class ContactSpec(SpecModel):
+    """How a body touches the tank's walls and the other bodies (hydroelastic.solid.contact): a penalty with damping."""
+
+    friction: float = spec_field(0.0, unit="1", doc="Coulomb friction coefficient mu (0: frictionless); between two "
+                                                "bodies the smaller of the two acts", ge=0, le=10)
+    restitution: float = spec_field(DEFAULT_RESTITUTION, unit="1",
+                                    doc="coefficient of restitution of one particle's contact (1: no damping; "
+                                        "exp(-2) = 0.1353: critical damping, the least); a rigid body rebounds "
+                                        "with it, an elastic body's rebound also depends on its vibration; "
+                                        "between two bodies the smaller acts", ge=MIN_RESTITUTION, le=1)
+    modulus: float | None = spec_field(None, unit="Pa", doc="contact modulus E_c of the penalty spring; default: the "
+                                                        "Young's modulus of an elastic body, rho (100 m/s)^2 for a "
+                                                        "rigid one", gt=0)
+
+
 class BodySpec(SpecModel):
     """A solid body: shape, particles, material, kind of motion, initial velocity, gauges."""
 
@@ -156,6 +178,8 @@ class BodySpec(SpecModel):
                                       ge=0, le=1)
     hourglass: float = spec_field(10.0, unit="1", doc="hourglass-control coefficient alpha_hg (0: off)", ge=0, le=100)
     cfl: float = spec_field(0.5, unit="1", doc="solid sub-step factor on h / (c_p + |v|)", gt=0, le=1)
+    contact: ContactSpec = spec_field(default_factory=ContactSpec, unit="",
+                                      doc="contact with the walls (faces of type 'wall') and the other bodies")
 
     @model_validator(mode="after")
     def _check(self) -> BodySpec:

@@ -15,19 +15,30 @@ only in how the particles move over a fluid step (docs/method.md section 5):
   constant speed, a wave-maker flap); the fluid load is still measured.
 
 Forces are reported on the body: ``fluid_force`` (sum of M12, pressure only, N; N/m in 2D)
-with its moment about the centre of gravity, and ``total_force`` = fluid + gravity (+ the
-force that holds the constrained DOFs of a rigid or prescribed body).
+with its moment about the centre of gravity, and ``total_force`` = fluid + gravity + contact (+
+the force that holds the constrained DOFs of a rigid or prescribed body).
+
+Contact (:mod:`hydroelastic.solid.contact`): a body with a ``contact`` law touches the ``walls``
+given to it and, through :func:`.contact.advance_bodies`, the other bodies. An elastic body
+evaluates its walls in every SPH sub-step; a rigid one is sub-stepped at the contact's stable step
+while any particle is within reach of a wall or another body (kick-drift-kick with the contact's
+half kicks around the Newton-Euler step under the fluid load), and takes one step of the fluid's
+dt as before otherwise. A prescribed body pushes what it touches and is not pushed back.
 """
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..backend import FLOAT
+from ..rigid import quaternion as quat
 from ..rigid.body import RigidBody, resultant
 from ..rigid.kinematics import rigid_fit
+from ..solid.contact import ContactLaw, Wall, WallContact, contact_dt
+from ..solid.contact import reach as contact_reach
 from ..solid.kernels import SUPPORT
 from ..solid.neighbours import NeighbourList
 from ..solid.particles import ParticleSet
@@ -56,6 +67,10 @@ class Body:
     applied_forces: np.ndarray | None = None     # (N, d) N: given loads, added to the fluid's each step
     fluid_forces: np.ndarray | None = None  # (N, d) N: m_a F_fsi of the last fluid step
     substeps: int = 0                       # sub-steps taken in the last fluid step
+    contact: ContactLaw | None = None       # how its particles touch walls and other bodies (None: they do not)
+    walls: list[Wall] = field(default_factory=list)  # the planes it can touch
+    pair_force: np.ndarray | None = None    # (N, d) N: other bodies' contact on the particles, this sub-step
+    largest_pair_overlap: float = 0.0       # m: the largest overlap with another body's particles so far
     _internal_change: np.ndarray | None = None  # (N, d) m/s: velocity change by the body's own forces, last step
     _last_dt: float = 0.0                   # s: that step
 
@@ -75,6 +90,14 @@ class Body:
             self._neighbours = NeighbourList(SUPPORT * self.smoothing_length, 0.3 * self.smoothing_length)
         self._gravity = (np.asarray(self.solid.gravity, dtype=FLOAT) if self.solid is not None
                          else np.asarray(self.rigid.gravity[:d], dtype=FLOAT))
+        self._walls = None
+        self._contact_force = np.zeros((self.particles.n, d), dtype=FLOAT)  # rigid: N, the last contact forces
+        if self.contact is not None:
+            p = self.particles
+            self._walls = WallContact(self.walls, self.contact, p.mass, p.reference_volumes, p.spacing,
+                                      rigid=self.kind != "elastic")
+            if self.solid is not None:
+                self.solid.walls = self._walls
         if self.surface_points is not None:
             # each probe rides with its nearest particle, at its initial offset from it
             X = self.particles.reference_positions
@@ -158,37 +181,154 @@ class Body:
         """Net fluid (pressure) force (N; N/m in 2D) and its moment about r_g (N m; scalar in 2D)."""
         return resultant(self.particles.positions, self.fluid_forces, self.centre_of_gravity)
 
+    def contact_forces(self) -> np.ndarray:
+        """(N, d) N: the contact forces on the particles at the last evaluation (walls and other bodies)."""
+        return self.solid.contact_force if self.solid is not None else self._contact_force
+
     def total_force(self) -> np.ndarray:
-        """Fluid + gravity (+ the constraint force of a rigid body's held DOFs), N (N/m in 2D)."""
-        total = self.fluid_force()[0] + self.mass * self._gravity
+        """Fluid + gravity + contact (+ the constraint force of a rigid body's held DOFs), N (N/m in 2D)."""
+        total = self.fluid_force()[0] + self.mass * self._gravity + self.contact_forces().sum(axis=0)
         if self.rigid is not None:
             total = total + self.rigid.constraint_force
         return total
 
+    def contact_overlap(self) -> float:
+        """The largest overlap (m) of a particle with a wall at the last evaluation (0: not touching)."""
+        return float(np.max(self._walls.overlap)) if self._walls is not None and self.particles.n else 0.0
+
+    def contact_summary(self) -> dict:
+        """The largest overlaps of the run so far, with the walls and with other bodies, in spacings."""
+        s = self.particles.spacing
+        wall = self._walls.largest if self._walls is not None else 0.0
+        return {"wall_overlap_max_spacings": wall / s, "body_overlap_max_spacings": self.largest_pair_overlap / s}
+
     # --- motion over one fluid step --------------------------------------------------------------
-    def stable_dt(self) -> float:
-        """The body's own stable step (s): the SPH sub-step of an elastic body, inf for a rigid one."""
-        return self.solid.stable_dt() if self.solid is not None else float("inf")
+    def stable_dt(self, dt: float = 0.0, boxes=()) -> float:
+        """The body's own stable step (s): the SPH sub-step of an elastic body; a rigid one's contact sub-step.
+
+        An elastic body's is the smaller of its SPH sub-step and, near a wall or with ``boxes`` (others it may
+        touch), its contact's (:meth:`SPHSolid.contact_stable_dt`). A rigid body's resolves its stiffest
+        contact in CONTACT_STEPS (:func:`.contact_dt`) over the fluid step dt (s), omega^2 bounded by the sum, over
+        the particles that may touch within dt (those within reach of a wall, or inside one of ``boxes``,
+        other bodies' (lower, upper, largest spring k_o) grown by their reach), of k (1 / M + |r_a - r_g|^2 /
+        I_min): the stiffness each such spring (k, or k k_o / (k + k_o) against another body) adds to the
+        body's translation and to its rotation about its least axis.
+        Infinite where none may touch, and for a prescribed body.
+        """
+        if self.solid is not None:
+            return min(self.solid.stable_dt(), self.solid.contact_stable_dt(dt, bool(boxes)))
+        if self.kind != "rigid" or self._walls is None:
+            return float("inf")
+        p = self.particles
+        k = self._walls.stiffness
+        spring = np.where(self._walls.distances(p.positions) < self.reach(dt), k, 0.0)
+        for low, high, other in boxes:
+            inside = np.all((p.positions >= low) & (p.positions <= high), axis=1)
+            spring[inside] += k[inside] * other / (k[inside] + other)
+        if not spring.any():
+            return float("inf")
+        return contact_dt(rigid_contact_omega(self.rigid, p.positions[spring > 0], spring[spring > 0]))
+
+    def reach(self, dt: float) -> float:
+        """How near (m) a surface must come to be touched within dt (s) (:func:`.contact.reach`)."""
+        return contact_reach(self.particles.velocities, dt, self.particles.spacing)
+
+    def near_wall(self, dt: float) -> bool:
+        """Whether a particle may touch one of the body's walls within dt (s)."""
+        if self._walls is None or not self.walls:
+            return False
+        return bool(np.min(self._walls.distances(self.particles.positions)) < self.reach(dt))
 
     def advance(self, dt: float) -> int:
         """Move the body over the fluid step dt (s) under the current fluid load; returns the sub-steps taken."""
+        self.start_step()
         if self.solid is not None:
-            p = self.particles
-            start = p.velocities.copy()
-            self.substeps = self.solid.advance(dt)
-            # the load and gravity are constant over the sub-steps: the rest is the body's own
-            outside = self.solid.gravity
-            if self.fluid_forces is not None:
-                outside = outside + self.fluid_forces / p.mass[:, None]
-            self._internal_change = (p.velocities - start - dt * outside) * (~p.fixed)
-            self._last_dt = float(dt)
-            return self.substeps
+            substeps = self.solid.advance(dt)
+        elif self.kind == "rigid" and self.near_wall(dt):
+            substeps = max(1, math.ceil(dt / self.stable_dt(dt) * (1.0 - 1e-12)))
+            for _ in range(substeps):
+                self.begin_substep(dt / substeps)
+                self.end_substep(dt / substeps)
+        else:
+            force, torque = self.fluid_force()
+            # away from every wall: the last sub-step's contact force, taken here, was zero
+            self.rigid.step(dt, force, torque)
+            self._follow_rigid()
+            self._contact_force[:] = 0.0
+            substeps = 1
+        self.finish_step(dt, substeps)
+        return substeps
+
+    # --- the fluid step in sub-steps, for bodies in contact (:func:`.contact.advance_bodies`) ----
+    def start_step(self) -> None:
+        """Before the sub-steps of a fluid step: remember the velocities (for the internal change)."""
+        self._start = self.particles.velocities.copy() if self.solid is not None else None
+
+    def begin_substep(self, h: float) -> None:
+        """First half of a sub-step of h (s): to the new positions (then the contact between bodies is found)."""
+        if self.solid is not None:
+            self.solid.begin_step(h)
+            return
         force, torque = self.fluid_force()
-        self.rigid.step(dt, force, torque)
-        self.particles.positions[...] = self.rigid.to_inertial(self._body_points)
-        self.particles.velocities[...] = self.rigid.point_velocities(self._body_points)
-        self.substeps = 1
-        return 1
+        if self.kind == "rigid":
+            _, contact_torque = resultant(self.particles.positions, self._contact_force, self.rigid.position)
+            self.rigid.kick(0.5 * h, self._contact_force.sum(axis=0), contact_torque)
+        self.rigid.step(h, force, torque)
+        self._follow_rigid()
+
+    def end_substep(self, h: float) -> None:
+        """Second half of a sub-step: the contact forces at the new positions (walls, ``pair_force``), the half kick."""
+        if self.solid is not None:
+            self.solid.pair_force = self.pair_force
+            self.solid.end_step(h)
+            return
+        if self.kind != "rigid":
+            return
+        f = self._contact_force
+        f[:] = 0.0
+        p = self.particles
+        if self._walls is not None:
+            self._walls.add_forces(p.positions, p.velocities, h, f)
+        if self.pair_force is not None:
+            f += self.pair_force
+        force, torque = resultant(p.positions, f, self.rigid.position)
+        self.rigid.kick(0.5 * h, force, torque)
+        self._follow_rigid()
+
+    def finish_step(self, dt: float, substeps: int) -> None:
+        """After the sub-steps: the clocks, and the elastic body's internal velocity change over dt (s)."""
+        self.substeps = int(substeps)
+        self.pair_force = None
+        if self.solid is None:
+            return
+        # the last pair forces live on in the accelerations the next sub-step's first kick takes
+        self.solid.pair_force = None
+        p = self.particles
+        # the load and gravity are constant over the sub-steps: the rest is the body's own
+        outside = self.solid.gravity
+        if self.fluid_forces is not None:
+            outside = outside + self.fluid_forces / p.mass[:, None]
+        self._internal_change = (p.velocities - self._start - dt * outside) * (~p.fixed)
+        self._last_dt = float(dt)
+
+    def _follow_rigid(self) -> None:
+        # the particles at r_g + R p with velocities v + w x R p: RigidBody.to_inertial and point_velocities
+        # by the rotation matrix, once for all particles (the same to round-off, several times faster per
+        # contact sub-step than rotating by the quaternion)
+        r = self.rigid
+        d = self.dimension
+        rotation = quat.to_matrix(r.orientation)
+        arm = self._body_points @ rotation[:d, :d].T
+        self.particles.positions[...] = arm + r.position
+        w = rotation @ r.angular_velocity_body
+        v = self.particles.velocities
+        v[...] = r.velocity
+        if d == 2:
+            v[:, 0] -= w[2] * arm[:, 1]
+            v[:, 1] += w[2] * arm[:, 0]
+        else:
+            v += np.column_stack([w[1] * arm[:, 2] - w[2] * arm[:, 1], w[2] * arm[:, 0] - w[0] * arm[:, 2],
+                                  w[0] * arm[:, 1] - w[1] * arm[:, 0]])
 
     # --- reporting ---------------------------------------------------------------------------
     def surface_probe_positions(self) -> np.ndarray:
@@ -216,7 +356,6 @@ class Body:
             if d == 2:
                 angles = [fit.angle]
             else:
-                from ..rigid import quaternion as quat
                 angles = list(quat.to_euler_zyx(fit.quaternion))
         out = {axis: float(x[i]) for i, axis in enumerate("xyz"[:d])}
         out.update({f"v{axis}": float(v[i]) for i, axis in enumerate("xyz"[:d])})
@@ -231,24 +370,27 @@ class Body:
         return self.gauges.read(self.solid.strain())
 
     def series_columns(self) -> list[str]:
-        """series.csv column names: motion, forces (fluid, total), moment, gauges."""
+        """series.csv column names: motion, forces (fluid, total, contact), moment, largest wall overlap, gauges."""
         d = self.dimension
         axes = "xyz"[:d]
         cols = list(self.motion().keys())
-        cols += [f"f{a}" for a in axes] + [f"f{a}_total" for a in axes]
+        cols += [f"f{a}" for a in axes] + [f"f{a}_total" for a in axes] + [f"fc{a}" for a in axes]
         cols += ["mz"] if d == 2 else ["mx", "my", "mz"]
+        cols += ["contact_overlap"]
         cols += ["substeps"] + list(self.surface_names)
         return [f"{self.name}.{c}" for c in cols] + [f"{g}.strain" for g in self.gauge_names]
 
     def series_values(self, pressure_at=None) -> list[float]:
-        """The values of :meth:`series_columns`, SI units (m, m/s, rad, N or N/m, N m, 1, Pa).
+        """The values of :meth:`series_columns`, SI units (m, m/s, rad, N or N/m, N m, m, 1, Pa).
 
         ``pressure_at`` maps points (P, d) m to the grid pressure there (Pa), for the surface probes.
         """
         values = list(self.motion().values())
         force, moment = self.fluid_force()
         values += [float(f) for f in force] + [float(f) for f in self.total_force()]
+        values += [float(f) for f in self.contact_forces().sum(axis=0)]
         values += [float(moment)] if self.dimension == 2 else [float(m) for m in moment]
+        values += [self.contact_overlap()]
         values += [float(self.substeps)]
         if self.surface_names:
             values += [float(v) for v in pressure_at(self.surface_probe_positions())]
@@ -264,6 +406,9 @@ class Body:
         state = {name: getattr(p, name) for name in self._PARTICLE_ARRAYS}
         state["fluid_forces"] = self.fluid_forces
         state["substeps"] = np.int64(self.substeps)
+        state["contact_force"] = self._contact_force
+        state["largest_overlap"] = np.array([self._walls.largest if self._walls is not None else 0.0,
+                                             self.largest_pair_overlap])
         if self._internal_change is not None:
             state["internal_change"] = self._internal_change
             state["last_dt"] = float(self._last_dt)
@@ -291,6 +436,12 @@ class Body:
             getattr(p, name)[...] = np.asarray(state[name]).reshape(getattr(p, name).shape)
         self.fluid_forces = np.array(state["fluid_forces"]).reshape(p.n, p.dimension)
         self.substeps = int(state["substeps"])
+        if "contact_force" in state:
+            self._contact_force = np.array(state["contact_force"]).reshape(p.n, p.dimension)
+        if "largest_overlap" in state:
+            wall, self.largest_pair_overlap = (float(v) for v in np.asarray(state["largest_overlap"]).reshape(2))
+            if self._walls is not None:
+                self._walls.largest = wall
         if "internal_change" in state:
             self._internal_change = np.array(state["internal_change"]).reshape(p.n, p.dimension)
             self._last_dt = float(state["last_dt"])
@@ -301,7 +452,8 @@ class Body:
             for key, value in saved.items():
                 if key.startswith("array_"):
                     current = getattr(s, key[len("array_"):])
-                    setattr(s, key[len("array_"):], np.array(value, dtype=current.dtype).reshape(np.shape(value)))
+                    dtype = current.dtype if isinstance(current, np.ndarray) else None
+                    setattr(s, key[len("array_"):], np.array(value, dtype=dtype).reshape(np.shape(value)))
             if "reference_offsets" in saved:
                 s._reference_neighbours = (np.array(saved["reference_offsets"]), np.array(saved["reference_indices"]))
             _set_neighbour_state(s.neighbours, saved["neighbours"])
@@ -309,6 +461,38 @@ class Body:
             _set_neighbour_state(self._neighbours, state["neighbours"])
         if self.rigid is not None:
             _set_rigid_state(self.rigid, json.loads(state["rigid"]["json"]))
+
+
+def rigid_contact_omega(rigid: RigidBody, points: np.ndarray, springs: np.ndarray) -> float:
+    """The highest frequency (rad/s) of a rigid body on springs ``springs`` (N/m) at ``points`` (m), an upper bound.
+
+    Each spring taken as acting in every direction (which only stiffens it), the body's stiffness about
+    r_g is K = sum_a k_a [[I, -[r_a]x^T], [[r_a]x, |r_a|^2 I - r_a r_a^T]] (2D: the in-plane translations
+    and the rotation about z), and omega^2 the largest eigenvalue of M^-1 K with M = diag(m I, I_g):
+    the sub-step of its contact, found once per fluid step from the 3 x 3 (2D) or 6 x 6 matrix.
+    """
+    r = np.asarray(points, dtype=float) - rigid.position
+    k = np.asarray(springs, dtype=float)
+    if r.shape[1] == 2:
+        stiffness = np.array([[k.sum(), 0.0, -np.sum(k * r[:, 1])],
+                              [0.0, k.sum(), np.sum(k * r[:, 0])],
+                              [-np.sum(k * r[:, 1]), np.sum(k * r[:, 0]), np.sum(k * (r ** 2).sum(axis=1))]])
+        mass = np.diag([rigid.mass, rigid.mass, float(rigid.inertia)])
+    else:
+        cross = np.zeros((len(r), 3, 3))
+        cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -r[:, 2], r[:, 1], -r[:, 0]
+        cross -= cross.transpose(0, 2, 1)
+        stiffness = np.zeros((6, 6))
+        stiffness[:3, :3] = k.sum() * np.eye(3)
+        stiffness[:3, 3:] = -np.einsum("a,aij->ij", k, cross)
+        stiffness[3:, :3] = stiffness[:3, 3:].T
+        stiffness[3:, 3:] = np.einsum("a,aki,akj->ij", k, cross, cross)
+        rotation = rigid.rotation_matrix
+        mass = np.zeros((6, 6))
+        mass[:3, :3] = rigid.mass * np.eye(3)
+        mass[3:, 3:] = rotation @ rigid.inertia @ rotation.T
+    from scipy.linalg import eigh
+    return float(np.sqrt(max(eigh(stiffness, mass, eigvals_only=True)[-1], 0.0)))
 
 
 def _neighbour_state(neighbours: NeighbourList) -> dict:

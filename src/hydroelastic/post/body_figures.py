@@ -5,7 +5,8 @@
 * ``strain_spectrum.png``: the amplitude spectrum of the strain after impact (Hann window, cubic
   drift removed), with the drift limit shaded and the dominant frequency and its cycles marked;
 * ``<body>_snapshots.png``: the splash (liquid fraction) around the body with its particles
-  coloured by hoop strain, at a few field-output times.
+  coloured by hoop strain (a ring) or the largest principal strain (any other body), at a few
+  field-output times.
 """
 from __future__ import annotations
 
@@ -265,8 +266,17 @@ def _entries(pvd: Path) -> dict[int, list[tuple[float, Path]]]:
     return parts
 
 
+def _strain_colour(points: np.ndarray) -> tuple[str, str]:
+    """(point array, label) to colour a body by: hoop strain for a ring (its particles keep clear of their
+    centroid: none within 30 % of the farthest one's distance), else the largest principal strain."""
+    r = np.linalg.norm(points[:, :2] - points[:, :2].mean(axis=0), axis=1)
+    if len(r) and r.min() > 0.3 * r.max():
+        return "hoop_strain", "hoop strain"
+    return "max_principal_strain", "largest principal strain"
+
+
 def plot_body_snapshots(run_dir: Path, out: Path, count: int = 4) -> list[Path]:
-    """The splash around each body (liquid fraction) with its particles coloured by hoop strain."""
+    """The splash around each body (liquid fraction) with its particles coloured by strain (:func:`_strain_colour`)."""
     pvd = run_dir / "fields" / "fluid.pvd"
     if not pvd.exists():
         return []
@@ -284,7 +294,8 @@ def plot_body_snapshots(run_dir: Path, out: Path, count: int = 4) -> list[Path]:
         scatter = None
         first_points, _ = read_vtp(entries[0][1])
         span = float(np.max(np.ptp(first_points[:, :2], axis=0)))
-        limit = max(np.max(np.abs(read_vtp(e[1])[1].get("hoop_strain", np.zeros(1)))) for e in entries) or 1.0
+        quantity, label = _strain_colour(first_points)
+        limit = max(np.max(np.abs(read_vtp(e[1])[1].get(quantity, np.zeros(1)))) for e in entries) or 1.0
         for ax, n in zip(axes[0], pick):
             t, f = entries[n]
             points, data = read_vtp(f)
@@ -293,7 +304,7 @@ def plot_body_snapshots(run_dir: Path, out: Path, count: int = 4) -> list[Path]:
             phi = fields["phi_liquid"][:, :, cells[2] // 2]
             extent = (origin[0], origin[0] + cells[0] * spacing[0], origin[1], origin[1] + cells[1] * spacing[1])
             ax.imshow(phi.T, origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=1, aspect="equal")
-            colour = data.get("hoop_strain", np.zeros(len(points)))
+            colour = data.get(quantity, np.zeros(len(points)))
             scatter = ax.scatter(points[:, 0], points[:, 1], c=1e6 * colour, s=4, cmap="RdBu_r",
                                  vmin=-1e6 * limit, vmax=1e6 * limit)
             c = points[:, :2].mean(axis=0)
@@ -303,7 +314,7 @@ def plot_body_snapshots(run_dir: Path, out: Path, count: int = 4) -> list[Path]:
             ax.set_xlabel("x (m)")
         axes[0, 0].set_ylabel("y (m)")
         if scatter is not None:
-            fig.colorbar(scatter, ax=axes[0].tolist(), label="hoop strain (micro-strain)", shrink=0.8)
+            fig.colorbar(scatter, ax=axes[0].tolist(), label=f"{label} (micro-strain)", shrink=0.8)
         path = out / f"{body}_snapshots.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)

@@ -27,6 +27,7 @@ def series_units(run_dir: Path, columns) -> dict[str, str]:
                   **{a: "rad" for a in ("angle", "roll", "pitch", "yaw")},
                   **{f"f{a}": "N/m" if per_metre else "N" for a in "xyz"},
                   **{f"f{a}_total": "N/m" if per_metre else "N" for a in "xyz"},
+                  **{f"fc{a}": "N/m" if per_metre else "N" for a in "xyz"}, "contact_overlap": "m",
                   **{f"m{a}": "N m/m" if per_metre else "N m" for a in "xyz"}, "substeps": ""}
     units = {}
     for c in columns:

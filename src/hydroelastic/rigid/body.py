@@ -423,6 +423,39 @@ class RigidBody:
             self._step_constrained_rotation(dt, t)
         self.time += dt
 
+    def kick(self, dt: float, force=None, torque=None) -> None:
+        """Change the velocities by the impulse of force (N) and torque about r_g (N m) held over dt (s), in place.
+
+        The half kicks of a force that depends on the position (contact), around :meth:`step` under
+        the others: kick(dt/2, F(x_n)), step(dt), kick(dt/2, F(x_n+1)) is kick-drift-kick for it.
+        Only free DOFs move: the free translations by F dt / M, the free rotation by its angular
+        momentum T dt (all angles free) or, with angles held, its free Euler rates by the impulse
+        projected on them, (B_f^T I B_f) de_f = B_f^T R^T T dt.
+        """
+        dt = float(dt)
+        f = self._pad(force)
+        free = np.array([s is None for s in self._dofs[:3]])
+        self._v[free] += dt * f[free] / self.mass
+        if torque is None:
+            return
+        t = np.array([0.0, 0.0, float(torque)]) if self.dimension == 2 else np.asarray(torque, dtype=float).reshape(3)
+        if self._free_rotation:
+            self._pi_principal = self._pi_principal + dt * quat.rotate(quat.conjugate(self._q_principal), t)
+            self._wb = self._axes @ (self._pi_principal / self._moments)
+            return
+        angles = np.array([s is None for s in self._dofs[3:]])
+        if not angles.any():
+            return
+        if self.dimension == 2:
+            self._euler_rate[2] += dt * t[2] / self._inertia[2, 2]
+            self._wb = euler_rate_matrix(*self._euler[:2]) @ self._euler_rate
+            return
+        b = euler_rate_matrix(*self._euler[:2])
+        b_free = b[:, angles]
+        impulse = b_free.T @ quat.rotate(quat.conjugate(self._q), t)
+        self._euler_rate[angles] += dt * np.linalg.solve(b_free.T @ self._inertia @ b_free, impulse)
+        self._wb = b @ self._euler_rate
+
     def _step_translation(self, dt: float, force: np.ndarray) -> None:
         acceleration = force / self.mass + self.gravity
         v_old = self._v.copy()
@@ -471,7 +504,13 @@ class RigidBody:
 
     def _step_constrained_rotation(self, dt: float, torque: np.ndarray) -> None:
         free = np.array([s is None for s in self._dofs[3:]])
-        if free.any():
+        if self.dimension == 2 and free[2]:
+            # in the plane (roll = pitch = 0, B = I, w x I w = 0) the equation is I_zz angle'' = T_z: exact
+            # for the constant torque as the translation is (RK4 gives the same to round-off, 30 times slower)
+            acceleration = torque[2] / self._inertia[2, 2]
+            self._euler[2] += dt * self._euler_rate[2] + 0.5 * dt * dt * acceleration
+            self._euler_rate[2] += dt * acceleration
+        elif free.any():
             t0, e0, r0 = self.time, self._euler.copy(), self._euler_rate.copy()
 
             def derivative(t, e, r):

@@ -19,6 +19,7 @@ from ..backend import FLOAT
 from .kernels import NO_MASK, SUPPORT, _gradients, dimension_token, kernel
 from .materials import Material
 from .neighbours import NeighbourList
+from .contact import WallContact, contact_dt, reach
 from .particles import ParticleSet
 from .sph_forces import accelerations, add_hourglass_forces, break_bonds, pair_mask, update_stresses
 from .strain import BondGeometry, principal_strains, reference_neighbours, small_strain
@@ -78,6 +79,12 @@ class SPHSolid:
         self._released = np.zeros(n, dtype=bool)    # particles with no stress and no tension
         self._mask = NO_MASK                        # per current-neighbour entry; empty: no broken bond
         self._mask_key = None
+        #: contact (:mod:`.contact`): the walls the particles touch, and the force (N, d) N other bodies'
+        #: particles exert (set by the coupling before each sub-step's second half); both act in every sub-step
+        self.walls: WallContact | None = None
+        self.pair_force: np.ndarray | None = None
+        self.contact_force = np.zeros((n, d), dtype=FLOAT)  # N: the contact forces of the last evaluation
+        self._substep = 0.0
         self._apply_constraints(0.0)
 
     # --- state -------------------------------------------------------------------------------
@@ -224,7 +231,22 @@ class SPHSolid:
         if self.hourglass > 0.0:
             self._add_hourglass(self.acceleration)
         self.acceleration += self.gravity + p.external_force / p.mass[:, None]
+        self._add_contact()
         self._forces_current = True
+
+    def _add_contact(self) -> None:
+        # the walls' and the other bodies' contact forces at the current state, into the accelerations
+        p, f = self.particles, self.contact_force
+        f[:] = 0.0
+        touching = False
+        if self.walls is not None:
+            self.walls.add_forces(p.positions, p.velocities, self._substep or self.stable_dt(), f)
+            touching = bool(self.walls.overlap.any())
+        if self.pair_force is not None:
+            f += self.pair_force
+            touching = True
+        if touching:
+            self.acceleration += f / p.mass[:, None]
 
     def _bond_geometry(self) -> BondGeometry:
         # the bonds' reference terms, once per bond list (a restored checkpoint brings its own list)
@@ -251,13 +273,23 @@ class SPHSolid:
 
     def step(self, dt: float) -> None:
         """Advance one sub-step of ``dt`` seconds (kick-drift-kick; dt should not exceed :meth:`stable_dt`)."""
+        self.begin_step(dt)
+        self.end_step(dt)
+
+    def begin_step(self, dt: float) -> None:
+        """First half of :meth:`step`: half kick and drift to t + dt (then other bodies' contact may be set)."""
         p = self.particles
         if not self._forces_current:
             self.initialise()
+        self._substep = float(dt)
         p.velocities += 0.5 * dt * self.acceleration
         self._apply_constraints(self.time + 0.5 * dt)
         p.positions += dt * p.velocities
         self.time += dt
+
+    def end_step(self, dt: float) -> None:
+        """Second half of :meth:`step`: rates, stress and forces at the new positions, the second half kick."""
+        p = self.particles
         self._rates()
         self._update_stress(dt)
         self._forces()
@@ -265,11 +297,28 @@ class SPHSolid:
         self._apply_constraints(self.time)
         self.step_count += 1
 
-    def advance(self, dt: float) -> int:
-        """Advance ``dt`` seconds in equal stable sub-steps (the solid's M of docs/method.md section 2); return M."""
+    def contact_stable_dt(self, dt: float, touching_others: bool = False) -> float:
+        """The sub-step (s) over dt (s) that resolves the contact (:data:`.contact.CONTACT_STEPS` a period), inf if none.
+
+        Only while a particle may touch a wall within dt (its surface within :func:`.contact.reach`) or, with
+        ``touching_others``, another body.
+        """
+        if self.walls is None:
+            return math.inf
+        p = self.particles
+        if touching_others or self.walls.near(p.positions, reach(p.velocities, dt, p.spacing)):
+            return contact_dt(self.walls.omega())
+        return math.inf
+
+    def advance(self, dt: float, touching_others: bool = False) -> int:
+        """Advance ``dt`` seconds in equal stable sub-steps (the solid's M of docs/method.md section 2); return M.
+
+        The sub-step is the smaller of :meth:`stable_dt` and :meth:`contact_stable_dt`.
+        """
         if dt <= 0.0:
             return 0
-        substeps = max(1, math.ceil(dt / self.stable_dt() * (1.0 - 1e-12)))
+        limit = min(self.stable_dt(), self.contact_stable_dt(dt, touching_others))
+        substeps = max(1, math.ceil(dt / limit * (1.0 - 1e-12)))
         t_end = self.time + dt
         for _ in range(substeps - 1):
             self.step(dt / substeps)
@@ -303,5 +352,5 @@ class SPHSolid:
     def pair_force_sum(self) -> np.ndarray:
         """Sum of m_a a_a (N) over all particles from the internal (pair) forces alone; zero by symmetry."""
         p = self.particles
-        internal = self.acceleration - self.gravity - p.external_force / p.mass[:, None]
+        internal = self.acceleration - self.gravity - (p.external_force + self.contact_force) / p.mass[:, None]
         return p.mass @ internal
