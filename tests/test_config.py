@@ -375,3 +375,15 @@ def test_every_model_setting_has_a_case_key_with_the_same_default():
     numerics = model_numerics(changed)
     assert (numerics.body_slip, numerics.elastic_predictor, numerics.body_velocity_after_step, numerics.seed,
             numerics.poisson_rtol, numerics.phi_scheme) == (True, False, False, 7, 1e-6, "thinc")
+
+
+def test_the_validation_cases_load():
+    # the case files under validation/cases are run by hand (docs/notes): they must stay valid as the schema moves
+    from pathlib import Path
+
+    from hydroelastic.config.loader import load_case
+    cases = sorted((Path(__file__).parents[1] / "validation" / "cases").glob("*.toml"))
+    assert cases
+    for path in cases:
+        case = load_case(str(path))
+        assert case.bodies or case.fluids, path.name

@@ -255,6 +255,15 @@ def cmd_run(args: argparse.Namespace) -> int:
                 print(f"  {key}: {value:.4g}")
             elif isinstance(value, (int, str, bool)):
                 print(f"  {key}: {value}")
+        steps = summary.get("time_step") or {}
+        if steps:
+            print(f"  time step: smallest {steps['smallest_s']:.3g} s at t = {steps['smallest_time_s']:.4g} s (set by "
+                  f"{steps['smallest_limited_by'].replace('_', ' ')}), median {steps['median_s']:.3g} s, largest "
+                  f"{steps['largest_s']:.3g} s")
+        for body, contact in (summary.get("contact") or {}).items():
+            if contact["wall_overlap_max_spacings"] > 0 or contact["body_overlap_max_spacings"] > 0:
+                print(f"  contact: body '{body}' overlapped a wall by at most {contact['wall_overlap_max_spacings']:.3g}"
+                      f" and another body by {contact['body_overlap_max_spacings']:.3g} of its particle spacing")
         if summary.get("references") or summary.get("profiles"):
             from hydroelastic.post.references import describe, describe_profile
             for probe, entry in (summary.get("references") or {}).items():

@@ -568,16 +568,20 @@ class Model:
         return time_step.max_face_speed(self.grid, self.velocity)
 
     def stable_dt(self, cfl: float, max_dt: float, gas_cfl: float | None = None) -> float:
-        """Largest stable time step (s) of the fluid (:func:`.fluid.time_step.stable_dt`); max_dt without fluid.
+        """Largest stable time step (s) of the fluid: the least of :meth:`step_limits`; max_dt without fluid.
 
         ``gas_cfl`` (None: ``cfl``) holds on the faces of pure gas, ``cfl`` on the faces next to a
         cell at least half liquid or solid (:meth:`dense_speed`).
         """
+        return min(self.step_limits(cfl, max_dt, gas_cfl).values())
+
+    def step_limits(self, cfl: float, max_dt: float, gas_cfl: float | None = None) -> dict[str, float]:
+        """Each limit on the fluid's step by name (s; :func:`.fluid.time_step.step_limits`); max_dt without fluid."""
         if not self.fluid:
-            return max_dt  # the bodies sub-step within it at their own stable steps
+            return {"max_dt": max_dt}  # the bodies sub-step within it at their own stable steps
         mu = getattr(self, "effective_viscosity", self.viscosity)
-        return time_step.stable_dt(self.grid, self.velocity, self.phi_gas, mu, self.density, self.gravity,
-                                   cfl, max_dt, gas_cfl)
+        return time_step.step_limits(self.grid, self.velocity, self.phi_gas, mu, self.density, self.gravity,
+                                     cfl, max_dt, gas_cfl)
 
     def liquid_volume(self) -> float:
         """Volume of liquid (m^3 in 3D; m^2 per unit depth in 2D) = sum phi_liquid dx^d."""

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .fluid.time_step import StepHistory, limiting
 from .grid.boundary import absorbs_liquid
 from .grid.staggered import StaggeredGrid
 from .io.atomic import atomic_write_text, naming
@@ -189,7 +190,7 @@ class Simulation:
 
     def _simulation_state(self, next_out, next_field, field_index, iterations) -> dict:
         return {"next_out": next_out, "next_field": next_field, "field_index": field_index,
-                "iterations": np.asarray(iterations, dtype=np.int64), "end": self.end}
+                "iterations": np.asarray(iterations, dtype=np.int64), "end": self.end, **self.steps.state()}
 
     def checkpoint(self, next_out, next_field, field_index, iterations) -> Path | None:
         """Write a checkpoint of the model and the output schedule (no-op without a run directory)."""
@@ -209,6 +210,7 @@ class Simulation:
         series = pvd = None
         next_out, next_field, field_index = 0.0, 0.0, 0
         iterations: list[int] = []
+        self.steps = StepHistory()
         bodies = list(getattr(model, "bodies", ()))
 
         def pressure_at(points):
@@ -227,6 +229,7 @@ class Simulation:
             next_out, next_field = float(sim_state["next_out"]), float(sim_state["next_field"])
             field_index = int(sim_state["field_index"])
             iterations = [int(i) for i in np.atleast_1d(sim_state["iterations"])]
+            self.steps.restore(sim_state)
         if self.out_dir is not None:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             # a resumed run drops what the stopped one wrote after its checkpoint
@@ -285,11 +288,18 @@ class Simulation:
                 save()
             with Progress(self.end, enabled=self.progress, log=self.log if self.out_dir else None) as bar:
                 while model.time < self.end - eps:
-                    dt = model.stable_dt(self.cfl, self.max_dt, self.gas_cfl) if self.adaptive else self.max_dt
+                    if self.adaptive:
+                        limits = model.step_limits(self.cfl, self.max_dt, self.gas_cfl)
+                        dt, why = min(limits.values()), limiting(limits)
+                    else:
+                        dt, why = self.max_dt, "max_dt"
                     if dt < self.min_dt:
                         raise DivergedError(f"step {model.step_count}, t = {model.time:.6g} s: time step "
-                                            f"{dt:.3g} s below the floor time.min_dt = {self.min_dt:.3g} s")
-                    dt = min(dt, self.end - model.time)
+                                            f"{dt:.3g} s below the floor time.min_dt = {self.min_dt:.3g} s "
+                                            f"(set by {why.replace('_', ' ')})")
+                    if self.end - model.time < dt:
+                        dt, why = self.end - model.time, "end"
+                    self.steps.append(model.time, dt, why)
                     report = model.step(dt)
                     if report.projection is not None:
                         iterations.append(report.projection.iterations)
@@ -333,6 +343,9 @@ class Simulation:
                    "cell_updates_per_second": g.ncells * steps / wall if wall > 0 else float("nan"),
                    "pressure_iterations_mean": float(np.mean(iterations)) if iterations else 0.0,
                    "pressure_iterations_max": int(max(iterations)) if iterations else 0}
+        # the steps the run took (s) and what set them: a step far below the median is a flow the step
+        # had to follow (a spray's air speed, a body's impact) or a sign of trouble
+        summary["time_step"] = self.steps.summary()
         if absorbs_liquid(model.bcs):
             summary["liquid_absorbed"] = float(model.liquid_absorbed)
             total = model.liquid_volume() + model.liquid_absorbed
@@ -355,6 +368,14 @@ class Simulation:
         if bodies:
             self.log(f"bodies: {summary['solid_particles']} SPH particles; solid sub-steps per fluid step "
                      f"mean {summary['solid_substeps_mean']:.1f}, max {summary['solid_substeps_max']}")
+        steps_taken = summary["time_step"]
+        if steps_taken:
+            self.log(f"time step: smallest {steps_taken['smallest_s']:.3g} s at t = {steps_taken['smallest_time_s']:.4g} s "
+                     f"(set by {steps_taken['smallest_limited_by'].replace('_', ' ')}), median "
+                     f"{steps_taken['median_s']:.3g} s, largest {steps_taken['largest_s']:.3g} s")
+            if steps_taken["smallest_s"] < 0.1 * steps_taken["median_s"]:
+                self.log("the step fell below a tenth of its median: the flow sped up somewhere (a spray's air, an "
+                         "impact); see series.csv and the fields at that time")
         self.log(f"done: {summary['steps']} steps in {wall:.1f} s "
                  f"({summary['cell_updates_per_second']:.3g} cell-updates/s), "
                  f"pressure iterations mean {summary['pressure_iterations_mean']:.1f} max {summary['pressure_iterations_max']}")

@@ -31,29 +31,93 @@ def dense_face_speed(grid: StaggeredGrid, velocity, phi_gas: np.ndarray) -> floa
     return best
 
 
-def stable_dt(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: np.ndarray, density: np.ndarray,
-              gravity, cfl: float, max_dt: float, gas_cfl: float | None = None) -> float:
-    """Largest stable time step (s): advective CFL, explicit viscous limit, gravity-wave limit, max_dt.
+#: what can set the step, as :func:`step_limits` names them: the case's time.max_dt, the advective CFL on the
+#: faces next to liquid or a body (``cfl``) and on any face (``gas_cfl``: the fastest face is in pure gas),
+#: the explicit viscous limit, the gravity-wave limit
+LIMITS = ("max_dt", "liquid_cfl", "gas_cfl", "viscous", "gravity_wave")
 
-    ``viscosity`` (Pa s) with the eddy viscosity in it, ``density`` (kg/m^3), ``gravity`` (m/s^2).
+
+def step_limits(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: np.ndarray, density: np.ndarray,
+                gravity, cfl: float, max_dt: float, gas_cfl: float | None = None) -> dict[str, float]:
+    """Each limit on the time step (s) by name (:data:`LIMITS`; inf where a limit does not bind at all).
+
+    ``viscosity`` (Pa s) with the eddy viscosity in it, ``density`` (kg/m^3), ``gravity`` (m/s^2). The
+    advective limit is ``cfl`` dx / u on the faces next to a cell at least half liquid or solid and
+    ``gas_cfl`` (None: ``cfl``) dx / u on every face; with one number for both, the second binds only
+    where the fastest face is in pure gas.
     """
-    dt = max_dt
+    limits = dict.fromkeys(LIMITS, np.inf)
+    limits["max_dt"] = max_dt
     umax = max_face_speed(grid, velocity)
-    if gas_cfl is None or gas_cfl == cfl:
-        if umax > 0:
-            dt = min(dt, cfl * grid.dx / umax)
-    else:
-        udense = dense_face_speed(grid, velocity, phi_gas)
-        if umax > 0:
-            dt = min(dt, gas_cfl * grid.dx / umax)
-        if udense > 0:
-            dt = min(dt, cfl * grid.dx / udense)
+    udense = dense_face_speed(grid, velocity, phi_gas)
+    if udense > 0:
+        limits["liquid_cfl"] = cfl * grid.dx / udense
+    if umax > 0 and umax > udense or (gas_cfl is not None and gas_cfl != cfl and umax > 0):
+        limits["gas_cfl"] = (cfl if gas_cfl is None else gas_cfl) * grid.dx / umax
     sl = grid.interior()
     nu = float(np.max(viscosity[sl] / density[sl]))
     if nu > 0:
         # explicit diffusion is stable for dt <= dx^2 / (2 d nu); keep a margin
-        dt = min(dt, 0.8 * grid.dx * grid.dx / (2 * grid.dimension * nu))
+        limits["viscous"] = 0.8 * grid.dx * grid.dx / (2 * grid.dimension * nu)
     gmag = float(np.linalg.norm(gravity))
     if gmag > 0:
-        dt = min(dt, cfl * np.sqrt(grid.dx / gmag))
-    return dt
+        limits["gravity_wave"] = cfl * np.sqrt(grid.dx / gmag)
+    return limits
+
+
+def limiting(limits: dict[str, float]) -> str:
+    """The name of the binding limit (the first of :data:`LIMITS` among equals)."""
+    return min(LIMITS, key=lambda name: limits[name])
+
+
+def stable_dt(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: np.ndarray, density: np.ndarray,
+              gravity, cfl: float, max_dt: float, gas_cfl: float | None = None) -> float:
+    """Largest stable time step (s): the least of :func:`step_limits`."""
+    return min(step_limits(grid, velocity, phi_gas, viscosity, density, gravity, cfl, max_dt, gas_cfl).values())
+
+
+class StepHistory:
+    """The steps a run took (s), when, and what limited each (a name of :data:`LIMITS`, or ``"end"``)."""
+
+    NAMES = LIMITS + ("end",)
+
+    def __init__(self):
+        self.dt: list[float] = []
+        self.time: list[float] = []
+        self.limit: list[int] = []
+
+    def append(self, time: float, dt: float, limit: str) -> None:
+        """A step of dt (s) from ``time`` (s), set by ``limit`` ("end": shortened to land on the end time)."""
+        self.time.append(float(time))
+        self.dt.append(float(dt))
+        self.limit.append(self.NAMES.index(limit))
+
+    def state(self) -> dict[str, np.ndarray]:
+        """Arrays for a checkpoint."""
+        return {"step_dt": np.asarray(self.dt, dtype=float), "step_time": np.asarray(self.time, dtype=float),
+                "step_limit": np.asarray(self.limit, dtype=np.int64)}
+
+    def restore(self, state: dict) -> None:
+        """Back to the steps of :meth:`state` (a checkpoint written before these were kept: none)."""
+        if "step_dt" in state:
+            self.dt = [float(v) for v in np.atleast_1d(state["step_dt"])]
+            self.time = [float(v) for v in np.atleast_1d(state["step_time"])]
+            self.limit = [int(v) for v in np.atleast_1d(state["step_limit"])]
+
+    def summary(self) -> dict:
+        """Smallest (with when and why), median and largest step (s) and how often each limit set it.
+
+        The steps shortened to land on the end time are left out of the three numbers (all of them when
+        every step was).
+        """
+        if not self.dt:
+            return {}
+        dt, limit = np.asarray(self.dt), np.asarray(self.limit)
+        own = limit != self.NAMES.index("end")
+        if not own.any():
+            own[:] = True
+        k = int(np.flatnonzero(own)[np.argmin(dt[own])])
+        counts = {name: int(np.count_nonzero(limit == i)) for i, name in enumerate(self.NAMES)}
+        return {"smallest_s": float(dt[k]), "smallest_time_s": float(self.time[k]),
+                "smallest_limited_by": self.NAMES[limit[k]], "median_s": float(np.median(dt[own])),
+                "largest_s": float(np.max(dt[own])), "limited_by": {n: c for n, c in counts.items() if c}}
