@@ -394,7 +394,7 @@ def test_cylinder_entry_runs_through_the_cli_decelerates_and_rings(tmp_path):
 from hydroelastic.config.loader import CaseError  # noqa: E402
 
 BAD_BODIES = [
-    (["bodies.0.center=[0.6, 0.86]"], "outside or on the walls"),
+    (["bodies.0.center=[0.6, 0.86]"], "outside the domain"),
     (["bodies.0.material=\"steel\""], "material"),
     (['bodies.1={ name = "box", kind = "rigid", shape = "circle", center = [0.2, 0.3], radius = 0.05, '
       'spacing = 0.003, density = 500.0, dofs = { heave = "free" } }'], "unknown DOF"),

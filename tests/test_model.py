@@ -42,7 +42,7 @@ def rtol_for_div(dim: int, ncells: int) -> float:
 
 BUILTIN = sorted(builtin_cases())
 # Coarse grids that divide each case's domain (whole cell counts): 60x30, 10x20, 16x16 cells.
-COARSE_DX = {"dam-break": 0.005715, "hydrostatic": 0.05, "lid-driven-cavity": 0.0625, "cylinder-entry": 0.01}
+from test_run_cases import COARSE_DX  # noqa: E402  (one coarse grid per built-in case, for both files)
 
 
 def _max_div(grid: StaggeredGrid, vel) -> np.ndarray:

@@ -338,9 +338,12 @@ def body_problems(bodies: list[BodySpec], dimension: int, lower: list[float], up
         if box is not None:
             low, high = box
             for k in range(d):
-                if low[k] <= lower[k] or high[k] >= upper[k]:
+                # a surface on a wall is allowed (a gate's sill, an obstacle on the floor: its particles lie
+                # half a spacing inside); beyond it, not
+                slack = 1e-9 * max(1.0, abs(upper[k] - lower[k]))
+                if low[k] < lower[k] - slack or high[k] > upper[k] + slack:
                     problems.append((at, NO_VALUE, f"body '{b.name}' reaches {AXES[k]} in [{short_float(low[k])}, "
-                                                   f"{short_float(high[k])}] m, outside or on the walls of the domain "
+                                                   f"{short_float(high[k])}] m, outside the domain "
                                                    f"({AXES[k]} in [{short_float(lower[k])}, {short_float(upper[k])}] m): move it "
                                                    "inside"))
                     break

@@ -36,9 +36,9 @@ class CaseError(Exception):
 
 # ---------------------------------------------------------------------------------------- built-in cases
 def builtin_cases() -> dict[str, Path]:
-    """The built-in case files shipped in the package's ``cases/`` folder, by name (the file stem)."""
+    """The built-in case files shipped in the package's ``cases/`` folder, by name (the file stem), in name order."""
     folder = Path(str(resources.files("hydroelastic") / "cases"))
-    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
+    return {p.stem: p for p in sorted(folder.glob("*.toml"), key=lambda p: p.stem)}
 
 
 def _suggest(word: str, choices: Iterable[str], n: int = 1) -> list[str]:
