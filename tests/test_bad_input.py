@@ -175,8 +175,6 @@ BAD = [
     Bad("particle conservation with an outflow", "holds the liquid volume of a closed domain, but y_high let",
         sets=["numerics.particle_conservation=enclosed", "numerics.phi_volume_correction=false",
               "boundaries.y_high.type=outflow"]),
-    Bad("phi volume correction with an outflow", "holds the liquid volume of a closed domain, but y_high let",
-        sets=["numerics.phi_volume_correction=true", "boundaries.y_high.type=outflow"]),
     Bad("gas cfl above 0.9", "time.gas_cfl = 1.0: must be at most 0.9", sets=["time.gas_cfl=1.0"]),
     Bad("gas cfl with THINC", "THINC keeps phi in [0, 1] only for a CFL number up to 0.5",
         sets=["time.gas_cfl=0.8", "numerics.phi_scheme=thinc"]),

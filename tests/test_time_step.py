@@ -38,6 +38,7 @@ def test_each_limit_is_its_formula_and_the_step_the_least_of_them():
     assert limits["viscous"] == pytest.approx(0.8 * 0.005 ** 2 / (4 * nu), rel=1e-12)
     assert limits["gravity_wave"] == pytest.approx(0.25 * math.sqrt(0.005 / 9.81), rel=1e-12)
     assert limiting(limits) == "liquid_cfl"
+    assert limiting({"max_dt": 1e-3}) == "max_dt"                 # a run without fluid: the bodies alone
     assert stable_dt(g, model.velocity, model.phi_gas, mu, model.density, model.gravity, 0.25, 1e-2) == \
         min(limits.values())
 
@@ -79,3 +80,23 @@ def test_a_run_reports_its_steps_in_the_summary_and_a_resumed_run_the_same(tmp_p
         run_case(load_case("dam-break", case), tmp_path / "b", progress=False, stop_after_steps=40)
     resumed = run_case(load_case("dam-break", case), tmp_path / "b", progress=False, resume=True)["time_step"]
     assert resumed == straight
+
+
+def test_the_liquid_the_flow_brings_through_the_domains_faces_is_its_upwind_flux():
+    # 4 x 3 cells of 0.1 m, u = 0.5 m/s along x everywhere, walls in y (v = 0): through x_low the halo's liquid
+    # comes in, through x_high the last column's leaves: 3 faces x phi x 0.5 m/s x dt / dx each
+    from hydroelastic.fluid.volume_correction import boundary_inflow
+    from hydroelastic.grid.staggered import FACES, StaggeredGrid
+    g = StaggeredGrid((4, 3, 1), 0.1, dimension=2)
+    faces = [g.zeros(f) for f in FACES]
+    faces[0][...] = 0.5
+    phi = g.zeros()
+    phi[:3] = 1.0                          # the x_low halo full of liquid, and the first column
+    dt = 0.01
+    assert boundary_inflow(g, phi, faces, dt) == pytest.approx(3 * 0.5 * dt / 0.1, rel=1e-12)
+    phi[...] = 1.0                         # liquid through and through: what comes in leaves
+    assert boundary_inflow(g, phi, faces, dt) == pytest.approx(0.0, abs=1e-15)
+    faces[0][...] = -0.5                   # reversed: the last column's halo is empty, the first column full
+    phi[...] = 0.0
+    phi[3] = 1.0
+    assert boundary_inflow(g, phi, faces, dt) == pytest.approx(-3 * 0.5 * dt / 0.1, rel=1e-12)

@@ -56,8 +56,9 @@ class NumericsSpec(SpecModel):
     phi_volume_correction: bool = spec_field(False, unit="", doc="after each CIP step of the liquid fraction, put "
                                          "the step's change of the liquid volume back on the interface cells, "
                                          "in proportion to phi (1 - phi) (fluid/volume_correction.py: the clip "
-                                         "to [0, 1] is not conservative); closed domains only: no inflow or "
-                                         "outflow; phi_scheme \"thinc\" conserves by itself and ignores it")
+                                         "to [0, 1] is not conservative), less what came in or went out through "
+                                         "the domain's open faces; phi_scheme \"thinc\" conserves by itself and "
+                                         "ignores it")
     body_slip: bool = spec_field(False, unit="", doc="bodies impose only their normal velocity outside their "
                              "phi_3 = 1/2 surface, so the fluid slips past them (for flows whose boundary layer "
                              "is far thinner than a cell: the no-slip blend over the smeared footprint gives a "

@@ -406,9 +406,6 @@ class Case(SpecModel):
         if self.numerics.particle_conservation == "enclosed" and open_faces:
             problems.append(("numerics.particle_conservation", "enclosed", "holds the liquid volume of a "
                              f"closed domain, but {', '.join(open_faces)} let fluid in or out; use \"none\""))
-        if self.numerics.phi_volume_correction and open_faces:
-            problems.append(("numerics.phi_volume_correction", True, "holds the liquid volume of a closed "
-                             f"domain, but {', '.join(open_faces)} let fluid in or out; set it to false"))
         if self.numerics.phi_scheme == "thinc":
             for key, value in (("time.cfl", t.cfl), ("time.gas_cfl", t.gas_cfl)):
                 if value is not None and value > 0.5:

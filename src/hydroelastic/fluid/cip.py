@@ -241,8 +241,9 @@ def central_gradient(f, dx, lo, hi, sz) -> np.ndarray:
 class ClippedCIP:
     """``numerics.phi_scheme = "cip"``: M3 on the liquid fraction and its carried gradient, clipped to [0, 1].
 
-    ``volume_correction`` (``numerics.phi_volume_correction``): the step's change of sum(phi)
-    is put back on the interface cells afterwards (:mod:`.volume_correction`; closed domains).
+    ``volume_correction`` (``numerics.phi_volume_correction``): the step's change of sum(phi), less
+    what came in through the domain's faces, is put back on the interface cells afterwards
+    (:mod:`.volume_correction`).
     Postcondition of :meth:`advect`: phi in [0, 1] and its gradient carried along the
     characteristics of the cell-centre velocity; the halos are left to the caller.
     """
@@ -258,10 +259,10 @@ class ClippedCIP:
         ``faces`` (the face velocities) and ``fill_halos`` are not needed by CIP: the arguments
         every phi scheme takes (:class:`hydroelastic.fluid.thinc.THINC`).
         """
-        from .volume_correction import restore_liquid_volume
+        from .volume_correction import boundary_inflow, restore_liquid_volume
         lo, hi = grid.bounds()
         interior = grid.interior()
-        before = float(np.sum(phi[interior])) if self.volume_correction else 0.0
+        before = float(np.sum(phi[interior])) + boundary_inflow(grid, phi, faces, dt) if self.volume_correction else 0.0
         cip_advect(phi, gradient, centres[0], centres[1], centres[2], dt, grid.dx, lo, hi, grid.sz,
                    clip_range=(0.0, 1.0), reverse=reverse)
         if self.volume_correction:

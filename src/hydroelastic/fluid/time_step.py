@@ -66,8 +66,8 @@ def step_limits(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: n
 
 
 def limiting(limits: dict[str, float]) -> str:
-    """The name of the binding limit (the first of :data:`LIMITS` among equals)."""
-    return min(LIMITS, key=lambda name: limits[name])
+    """The name of the binding limit among those given (the first of :data:`LIMITS` among equals)."""
+    return min((name for name in LIMITS if name in limits), key=lambda name: limits[name])
 
 
 def stable_dt(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: np.ndarray, density: np.ndarray,

@@ -6,11 +6,16 @@ structures change it (the 2D dam break at a / 40: 0.59 % by T = 6). After each C
 phi this puts the step's change back on the interface cells, in proportion to phi (1 - phi),
 the weight of a global mass correction (as level-set codes use it): pure cells keep their
 value, phi stays in [0, 1], and the correction per cell is second order in the change.
-Closed domains only (no inflow or outflow faces), where the volume has no other way to move.
+Through open faces (inflow, outflow) the volume moves for real: the step's target is the volume
+before it plus what :func:`boundary_inflow` brings in through the domain's faces (first-order
+upwind flux of phi at each boundary face; zero through walls, and net zero across a periodic
+pair), so only the scheme's own change is put back.
 """
 from __future__ import annotations
 
 import numpy as np
+
+from ..grid.staggered import FACES
 
 
 def interface_shift(values: np.ndarray, change: float) -> np.ndarray:
@@ -23,6 +28,29 @@ def interface_shift(values: np.ndarray, change: float) -> np.ndarray:
     if total <= 0.0 or change == 0.0:
         return np.zeros_like(values)
     return max(-1.0, min(1.0, change / total)) * weight
+
+
+def boundary_inflow(grid, phi: np.ndarray, faces, dt: float) -> float:
+    """Liquid (in cells: sum of phi) the flow brings into the domain over dt (s) through its faces.
+
+    At each boundary face the upwind liquid fraction (the halo cell's where the flow enters, the
+    interior cell's where it leaves) times the inward normal velocity (m/s) times dt / dx. ``phi``
+    with its halos filled; ``faces`` the face velocities (m/s, with halos).
+    """
+    cells = grid.interior()
+    total = 0.0
+    for c in range(grid.dimension):
+        face_slice = grid.interior(FACES[c])
+        for low in (True, False):
+            face = face_slice[c].start if low else face_slice[c].stop - 1
+            at = list(face_slice)
+            at[c] = face
+            inward = faces[c][tuple(at)] if low else -faces[c][tuple(at)]
+            inner, outer = list(cells), list(cells)
+            inner[c], outer[c] = (face, face - 1) if low else (face - 1, face)
+            upwind = np.where(inward > 0.0, phi[tuple(outer)], phi[tuple(inner)])
+            total += float(np.sum(upwind * inward))
+    return total * dt / grid.dx
 
 
 def restore_liquid_volume(phi: np.ndarray, interior: tuple, target: float) -> float:
