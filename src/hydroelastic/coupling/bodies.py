@@ -92,6 +92,8 @@ class Body:
                          else np.asarray(self.rigid.gravity[:d], dtype=FLOAT))
         self._walls = None
         self._contact_force = np.zeros((self.particles.n, d), dtype=FLOAT)  # rigid: N, the last contact forces
+        self._contact_load = None        # their (force, moment about r_g), found once per sub-step
+        self._step_load = None           # rigid: the fluid load (force, moment) held over the fluid step
         if self.contact is not None:
             p = self.particles
             self._walls = WallContact(self.walls, self.contact, p.mass, p.reference_volumes, p.spacing,
@@ -255,24 +257,28 @@ class Body:
             self.rigid.step(dt, force, torque)
             self._follow_rigid()
             self._contact_force[:] = 0.0
+            self._contact_load = None
             substeps = 1
         self.finish_step(dt, substeps)
         return substeps
 
     # --- the fluid step in sub-steps, for bodies in contact (:func:`.contact.advance_bodies`) ----
     def start_step(self) -> None:
-        """Before the sub-steps of a fluid step: remember the velocities (for the internal change)."""
+        """Before the sub-steps of a fluid step: remember the velocities (for the internal change), and the load."""
         self._start = self.particles.velocities.copy() if self.solid is not None else None
+        # a rigid body's fluid load (force, moment about r_g) is held over the fluid step
+        self._step_load = self.fluid_force() if self.solid is None else None
 
     def begin_substep(self, h: float) -> None:
         """First half of a sub-step of h (s): to the new positions (then the contact between bodies is found)."""
         if self.solid is not None:
             self.solid.begin_step(h)
             return
-        force, torque = self.fluid_force()
+        force, torque = self._step_load
         if self.kind == "rigid":
-            _, contact_torque = resultant(self.particles.positions, self._contact_force, self.rigid.position)
-            self.rigid.kick(0.5 * h, self._contact_force.sum(axis=0), contact_torque)
+            if self._contact_load is None:
+                self._contact_load = resultant(self.particles.positions, self._contact_force, self.rigid.position)
+            self.rigid.kick(0.5 * h, *self._contact_load)
         self.rigid.step(h, force, torque)
         self._follow_rigid()
 
@@ -291,9 +297,9 @@ class Body:
             self._walls.add_forces(p.positions, p.velocities, h, f)
         if self.pair_force is not None:
             f += self.pair_force
-        force, torque = resultant(p.positions, f, self.rigid.position)
-        self.rigid.kick(0.5 * h, force, torque)
-        self._follow_rigid()
+        self._contact_load = resultant(p.positions, f, self.rigid.position)
+        self.rigid.kick(0.5 * h, *self._contact_load)
+        self._follow_rigid(positions=False)
 
     def finish_step(self, dt: float, substeps: int) -> None:
         """After the sub-steps: the clocks, and the elastic body's internal velocity change over dt (s)."""
@@ -311,15 +317,16 @@ class Body:
         self._internal_change = (p.velocities - self._start - dt * outside) * (~p.fixed)
         self._last_dt = float(dt)
 
-    def _follow_rigid(self) -> None:
+    def _follow_rigid(self, positions: bool = True) -> None:
         # the particles at r_g + R p with velocities v + w x R p: RigidBody.to_inertial and point_velocities
         # by the rotation matrix, once for all particles (the same to round-off, several times faster per
-        # contact sub-step than rotating by the quaternion)
+        # contact sub-step than rotating by the quaternion); after a kick only the velocities change
         r = self.rigid
         d = self.dimension
         rotation = quat.to_matrix(r.orientation)
         arm = self._body_points @ rotation[:d, :d].T
-        self.particles.positions[...] = arm + r.position
+        if positions:
+            self.particles.positions[...] = arm + r.position
         w = rotation @ r.angular_velocity_body
         v = self.particles.velocities
         v[...] = r.velocity
@@ -438,6 +445,7 @@ class Body:
         self.substeps = int(state["substeps"])
         if "contact_force" in state:
             self._contact_force = np.array(state["contact_force"]).reshape(p.n, p.dimension)
+            self._contact_load = None
         if "largest_overlap" in state:
             wall, self.largest_pair_overlap = (float(v) for v in np.asarray(state["largest_overlap"]).reshape(2))
             if self._walls is not None:

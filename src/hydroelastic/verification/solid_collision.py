@@ -22,9 +22,9 @@ then stick together and vibrate as one body instead of bouncing.
 The two rings are one particle set with no contact algorithm: across the gap they interact
 through the SPH sums, as in the papers. Measured:
 
-- ``rebound``: both rings leave with their velocities reversed (the post-collision centre
-  velocity of each ring, divided by -v, must be positive: a restitution coefficient), and no
-  faster than they came (at most 1: energy conservation);
+- ``rebound``: both rings leave with their velocities reversed, the post-collision centre
+  velocity of each ring divided by -v (a restitution coefficient) within 0.05 of its limit with
+  resolution, 0.794 (a layer study: 0.8035 / 0.7947 / 0.7938 at 4 / 8 / 16 layers);
 - ``min_pair_distance``: the closest pair over the whole run in units of the initial spacing
   (no tensile clumping: above 1/2);
 - ``momentum``: the total linear momentum drift relative to sum m |v|: 1e-10;
@@ -47,6 +47,9 @@ C0 = 852.0             # m/s, bulk sound speed sqrt(K / rho0)
 INNER, OUTER = 0.03, 0.04  # m
 SPEED = 0.059 * C0     # m/s, each ring
 GAP = 0.007            # m, initial gap between the rings' outer surfaces (> 2h at 4 layers and finer)
+#: the rebound's limit with resolution and the band the metric holds it to (see colliding_rings)
+REBOUND_LIMIT = 0.794
+REBOUND_BAND = (REBOUND_LIMIT - 0.05, REBOUND_LIMIT + 0.05)
 
 
 def ring_material() -> Material:
@@ -154,9 +157,11 @@ def colliding_rings(quick: bool) -> VerificationResult:
     result = VerificationResult("colliding-rings")
     run = run_rings(4 if quick else 8)
     sep = run["separation"]
-    # a restitution coefficient lies in [0, 1]: above 0 the rings bounce apart rather than stick, and by
-    # energy conservation the rings' translational energy after, e^2 of the initial, cannot exceed it
-    result.metrics["rebound"] = Metric(run["restitution"], None, (0.0, 1.0), kind="range",
+    # the rebound converges with the layers across the ring wall: 0.8035 / 0.7947 / 0.7938 at 4 / 8 / 16
+    # (docs/notes/contact.md, `python validation/contact_study.py rings 4 8 16`, the one-body column);
+    # the band is that limit +-0.05, five times the 4-layer run's distance from it: a rebound outside
+    # it is a broken solid (rings that stick, clump or gain energy), not resolution
+    result.metrics["rebound"] = Metric(run["restitution"], REBOUND_LIMIT, REBOUND_BAND, kind="range",
                                        note="mean velocity of each ring after the collision / -v")
     result.metrics["min_pair_distance"] = Metric(run["min_pair"], None, 0.5, kind="min", unit="spacings")
     result.metrics["momentum"] = Metric(run["momentum_drift"], 0.0, 1e-10, kind="max",
