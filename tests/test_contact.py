@@ -278,3 +278,29 @@ def test_a_box_sinking_in_water_lands_on_the_bottom_and_rests_on_it(tmp_path):
     assert data["box.fy"][-1] + data["box.fcy"][-1] == pytest.approx(weight, rel=0.01)
     assert data["box.fcy"][-1] > 0.2 * weight                       # the floor carries part of it
     assert 0.0 < summary["contact"]["box"]["wall_overlap_max_spacings"] <= 0.1
+
+
+def test_in_3d_a_rigid_box_lands_flat_and_an_elastic_cube_bounces_off_the_floor():
+    # the same law in 3D: a rigid box landing flat at 2 m/s rebounds at the law's restitution (as in 2D), without
+    # turning; an elastic cube (E = 1e7 Pa) thrown at the floor bounces, its surface within 0.1 spacing of it
+    floor = box_walls([-1.0, -1.0, 0.0], [1.0, 1.0, 1.0], ["z_low"])
+    pos, vol = box([-0.03, -0.03, 0.001], [0.03, 0.03, 0.021], 0.005)
+    p = ParticleSet.from_positions(pos, vol, 500.0, 0.005)
+    p.velocities[:, 2] = -2.0
+    rigid = RigidBody.from_particles(p.mass, p.positions, velocity=[0.0, 0.0, -2.0])
+    body = Body("box", "rigid", p, 1.3 * 0.005, rigid=rigid,
+                contact=ContactLaw(500.0 * RIGID_CONTACT_SPEED ** 2, 0.0, 0.5), walls=floor)
+    for _ in range(20):
+        advance_bodies([body], 1e-4)
+    assert body.rigid.velocity[2] / 2.0 == pytest.approx(0.5, abs=0.05)
+    np.testing.assert_allclose(body.rigid.angular_velocity, 0.0, atol=1e-9)
+    m = Material(1000.0, 1e7, 0.3)
+    pos, vol = box([-0.01, -0.01, 0.0005], [0.01, 0.01, 0.0205], 0.004)
+    q = ParticleSet.from_positions(pos, vol, m.density, 0.004)
+    q.velocities[:, 2] = -2.0
+    solid = SPHSolid(q, m)
+    cube = Body("cube", "elastic", q, solid.h, solid=solid, contact=ContactLaw(m.youngs_modulus), walls=floor)
+    for _ in range(40):
+        advance_bodies([cube], 1e-4)
+    assert np.mean(q.velocities[:, 2]) > 0.5                      # on its way back up
+    assert 0.0 < cube.contact_summary()["wall_overlap_max_spacings"] <= 0.1

@@ -210,12 +210,10 @@ class Body:
 
         An elastic body's is the smaller of its SPH sub-step and, near a wall or with ``boxes`` (others it may
         touch), its contact's (:meth:`SPHSolid.contact_stable_dt`). A rigid body's resolves its stiffest
-        contact in CONTACT_STEPS (:func:`.contact_dt`) over the fluid step dt (s), omega^2 bounded by the sum, over
-        the particles that may touch within dt (those within reach of a wall, or inside one of ``boxes``,
-        other bodies' (lower, upper, largest spring k_o) grown by their reach), of k (1 / M + |r_a - r_g|^2 /
-        I_min): the stiffness each such spring (k, or k k_o / (k + k_o) against another body) adds to the
-        body's translation and to its rotation about its least axis.
-        Infinite where none may touch, and for a prescribed body.
+        contact in CONTACT_STEPS steps a period (:func:`.contact_dt`) over the fluid step dt (s), omega from
+        :func:`rigid_contact_omega` on the springs of the particles that may touch within dt: those within
+        reach of a wall (k), or inside one of ``boxes``, other bodies' (lower, upper, largest spring k_o)
+        grown by their reach (k k_o / (k + k_o)). Infinite where none may touch, and for a prescribed body.
         """
         if self.solid is not None:
             return min(self.solid.stable_dt(), self.solid.contact_stable_dt(dt, bool(boxes)))
