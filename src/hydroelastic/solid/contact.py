@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..backend import FLOAT, serial_kernel
+from ..backend import FLOAT, plane_kernel, serial_kernel
 
 #: sub-steps per period 2 pi / omega of the stiffest contact while a body may touch something. Kick-drift-kick
 #: is stable up to omega dt = 2 (3 steps a period), but a penalty force switches on and off between steps,
@@ -155,16 +155,22 @@ def particle_stiffness(modulus: float, volumes: np.ndarray, spacing: float) -> n
     return 2.0 * float(modulus) * np.asarray(volumes, dtype=FLOAT) / spacing ** 2
 
 
+@plane_kernel
+def _overlap(x, a, normals, offsets, w, radius):
+    # how far (m) particle a's surface (radius from its centre) lies past wall w: > 0 when touching
+    dist = -offsets[w]
+    for i in range(x.shape[1]):
+        dist += normals[w, i] * x[a, i]
+    return radius - dist
+
+
 @serial_kernel
 def _wall_forces(x, v, radius, k, c, ct, mu, normals, offsets, out, overlap):
     # adds each wall's contact force to out (N); overlap[a]: the particle's largest overlap (m)
     n, d = x.shape
     for a in range(n):
         for w in range(normals.shape[0]):
-            dist = -offsets[w]
-            for i in range(d):
-                dist += normals[w, i] * x[a, i]
-            delta = radius - dist
+            delta = _overlap(x, a, normals, offsets, w, radius)
             if delta <= 0.0:
                 continue
             if delta > overlap[a]:
@@ -192,14 +198,10 @@ def _wall_forces(x, v, radius, k, c, ct, mu, normals, offsets, out, overlap):
 @serial_kernel
 def _wall_energy(x, radius, k, normals, offsets):
     # the springs' potential energy sum k delta^2 / 2 (J, J/m in 2D)
-    n, d = x.shape
     total = 0.0
-    for a in range(n):
+    for a in range(x.shape[0]):
         for w in range(normals.shape[0]):
-            dist = -offsets[w]
-            for i in range(d):
-                dist += normals[w, i] * x[a, i]
-            delta = radius - dist
+            delta = _overlap(x, a, normals, offsets, w, radius)
             if delta > 0.0:
                 total += 0.5 * k[a] * delta * delta
     return total
