@@ -414,6 +414,9 @@ BAD_BODIES = [
     (["bodies.0.contact.restitution=1.5"], "bodies.0.contact.restitution = 1.5: must be at most 1"),
     (["bodies.0.contact.modulus=0"], "bodies.0.contact.modulus = 0: must be greater than 0 (Pa)"),
     (["bodies.0.contact.stiffness=1e9"], "unknown key 'bodies.0.contact.stiffness'"),
+    (['bodies.0.markers=[{ name = "tip", point = [0.6, 0.6, 0.1] }]'], "bodies.0.markers.0.point"),
+    (['bodies.0.markers=[{ name = "a", point = [0.6, 0.6] }, { name = "a", point = [0.6, 0.6] }]'],
+     "duplicate marker name"),
 ]
 
 
@@ -539,10 +542,14 @@ figures = false
 
 def test_a_solid_only_case_runs_bodies_in_vacuum(tmp_path):
     # no [[fluids]]: bodies fall freely, y = y0 - g t^2 / 2 (the rigid one exactly, the elastic one's
-    # centre of mass to round-off: its internal forces sum to zero)
+    # centre of mass to round-off: its internal forces sum to zero); so do the markers on them (the ring's
+    # top, between two particles: it rides with the nearer one, at its offset), in m
     from hydroelastic.config.loader import loads_case
     from hydroelastic.io.series import read_series
-    summary = run_case(loads_case(SOLID_ONLY), tmp_path, progress=False)
+    text = SOLID_ONLY.replace('velocity = [0.5, 0.0]', 'velocity = [0.5, 0.0]\nmarkers = [{ name = "top", point = '
+                              '[0.7, 0.8985] }]').replace('density = 2000.0', 'density = 2000.0\nmarkers = '
+                                                          '[{ name = "foot", point = [0.3, 0.755] }]')
+    summary = run_case(loads_case(text), tmp_path, progress=False)
     assert summary["steps"] == 20
     data = read_series(tmp_path / "series.csv")
     t = data["time"]
@@ -550,6 +557,10 @@ def test_a_solid_only_case_runs_bodies_in_vacuum(tmp_path):
     assert np.allclose(data["ring.y"], 0.8 - 0.5 * G * t ** 2, rtol=0, atol=1e-9)
     assert np.allclose(data["ring.x"], 0.7 + 0.5 * t, rtol=0, atol=1e-9)
     assert np.allclose(data["stone.fy"], 0.0) and "gauge1.strain" in data
+    assert np.allclose(data["stone.foot_y"], 0.755 - 0.5 * G * t ** 2, rtol=0, atol=1e-12)
+    assert np.allclose(data["stone.foot_x"], 0.3, rtol=0, atol=1e-12)
+    assert np.allclose(data["ring.top_y"], 0.8985 - 0.5 * G * t ** 2, rtol=0, atol=1e-9)
+    assert np.allclose(data["ring.top_x"], 0.7 + 0.5 * t, rtol=0, atol=1e-9)
 
 
 def test_clamps_and_loads_from_the_case_file_bend_a_cantilever(tmp_path):

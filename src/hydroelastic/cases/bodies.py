@@ -170,7 +170,7 @@ def build_body(spec, gravity, walls=()) -> Body:
         points, probe_names = surface_probe_points(spec)
         return Body(spec.name, "elastic", particles, h, solid=solid, gauges=gauges, gauge_names=names,
                     surface_points=points, surface_names=probe_names, applied_forces=applied,
-                    contact=contact_law(spec), walls=list(walls))
+                    contact=contact_law(spec), walls=list(walls), **_markers(spec))
     w = spec.angular_velocity
     kwargs = dict(velocity=particles.momentum() / np.sum(particles.mass),
                   angular_velocity=(float(w) if d == 2 else np.asarray(w, dtype=float)) if w is not None else None,
@@ -183,7 +183,15 @@ def build_body(spec, gravity, walls=()) -> Body:
     rigid = RigidBody.from_particles(particles.mass, particles.positions, **kwargs)
     points, probe_names = surface_probe_points(spec)
     return Body(spec.name, spec.kind, particles, h, rigid=rigid, surface_points=points, surface_names=probe_names,
-                contact=contact_law(spec), walls=list(walls) if spec.kind == "rigid" else [])
+                contact=contact_law(spec), walls=list(walls) if spec.kind == "rigid" else [], **_markers(spec))
+
+
+def _markers(spec) -> dict:
+    """The Body keywords of a body's markers: their points (K, d) m and names."""
+    if not spec.markers:
+        return {}
+    return {"marker_points": np.array([m.point for m in spec.markers], dtype=float),
+            "marker_names": [m.name for m in spec.markers]}
 
 
 def build_bodies(case) -> list[Body]:

@@ -65,6 +65,15 @@ class RingGaugesSpec(SpecModel):
     start_angle: float = spec_field(-90.0, unit="deg", doc="angle of the first gauge from +x (-90: the lowest point)")
 
 
+class MarkerSpec(SpecModel):
+    """A point on a body whose position series.csv reports: <body>.<name>_x, _y (, _z) in m (a gate's tip)."""
+
+    name: str = spec_field(unit="", doc="column prefix: <body>.<name>_x ...", pattern=r"^[A-Za-z][A-Za-z0-9-]*$",
+                           max_length=60)
+    point: list[float] = spec_field(unit="m", doc="where, in the initial configuration (it rides with the nearest "
+                                                  "particle)")
+
+
 class SurfaceProbesSpec(SpecModel):
     """Pressure probes that ride on a body's surface (slamming pressure): columns <prefix>1 ... <prefix>N (Pa)."""
 
@@ -169,6 +178,8 @@ class BodySpec(SpecModel):
     ring_gauges: RingGaugesSpec | None = spec_field(None, unit="", doc="hoop-strain gauges on a circle (elastic rings)")
     surface_probes: SurfaceProbesSpec | None = spec_field(None, unit="", doc="pressure probes riding on the body's "
                                                                      "surface")
+    markers: list[MarkerSpec] = spec_field(default_factory=list, unit="", doc="points whose position series.csv "
+                                                                      "reports (m)")
     clamps: list[ClampSpec] = spec_field(default_factory=list, unit="", doc="elastic bodies: particle regions held fixed "
                                                                     "or moved at a given velocity")
     loads: list[LoadSpec] = spec_field(default_factory=list, unit="", doc="elastic bodies: constant forces on particle "
@@ -298,6 +309,13 @@ def body_problems(bodies: list[BodySpec], dimension: int, lower: list[float], up
                     problems.append((f"{at}.gauges.{k}.{key}", getattr(g, key), f"needs {d} components"))
             if not any(c != 0 for c in g.direction):
                 problems.append((f"{at}.gauges.{k}.direction", g.direction, "the direction must not be zero"))
+        seen = set()
+        for k, m in enumerate(b.markers):
+            if len(m.point) != d:
+                problems.append((f"{at}.markers.{k}.point", m.point, f"needs {d} components"))
+            if m.name in seen:
+                problems.append((f"{at}.markers.{k}.name", m.name, "duplicate marker name on this body"))
+            seen.add(m.name)
         for kind, items in (("clamps", b.clamps), ("loads", b.loads)):
             for k, c in enumerate(items):
                 for key in ("lower", "upper", "velocity", "force"):

@@ -64,6 +64,8 @@ class Body:
     m12_form: str = "corrected"
     surface_points: np.ndarray | None = None     # (P, d) m, pressure probes on the surface, initial configuration
     surface_names: list[str] = field(default_factory=list)
+    marker_points: np.ndarray | None = None      # (K, d) m, points whose position is reported, initial configuration
+    marker_names: list[str] = field(default_factory=list)
     applied_forces: np.ndarray | None = None     # (N, d) N: given loads, added to the fluid's each step
     fluid_forces: np.ndarray | None = None  # (N, d) N: m_a F_fsi of the last fluid step
     substeps: int = 0                       # sub-steps taken in the last fluid step
@@ -100,12 +102,18 @@ class Body:
                                       rigid=self.kind != "elastic")
             if self.solid is not None:
                 self.solid.walls = self._walls
-        if self.surface_points is not None:
-            # each probe rides with its nearest particle, at its initial offset from it
-            X = self.particles.reference_positions
-            pts = np.atleast_2d(np.asarray(self.surface_points, dtype=FLOAT))
-            self._probe_particle = np.array([int(np.argmin(np.sum((X - q) ** 2, axis=1))) for q in pts])
-            self._probe_offset = pts - X[self._probe_particle]
+        # each surface probe and each marker rides with its nearest particle, at its initial offset from it
+        self._probe_particle, self._probe_offset = self._riding(self.surface_points)
+        self._marker_particle, self._marker_offset = self._riding(self.marker_points)
+
+    def _riding(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """(nearest particle (K,), offset from it (K, d) m) of points (K, d) m of the initial configuration."""
+        if points is None:
+            return np.zeros(0, dtype=np.int64), np.zeros((0, self.particles.dimension))
+        X = self.particles.reference_positions
+        pts = np.atleast_2d(np.asarray(points, dtype=FLOAT))
+        nearest = np.array([int(np.argmin(np.sum((X - q) ** 2, axis=1))) for q in pts], dtype=np.int64)
+        return nearest, pts - X[nearest]
 
     # --- what the grid sees ------------------------------------------------------------------
     @property
@@ -338,14 +346,24 @@ class Body:
     # --- reporting ---------------------------------------------------------------------------
     def surface_probe_positions(self) -> np.ndarray:
         """Current positions (P, d) m of the surface pressure probes: their particle plus the rotated offset."""
-        if self.surface_points is None:
-            return np.zeros((0, self.dimension))
+        return self._ridden(self._probe_particle, self._probe_offset)
+
+    def marker_positions(self) -> np.ndarray:
+        """Current positions (K, d) m of the markers: their particle plus the rotated offset."""
+        return self._ridden(self._marker_particle, self._marker_offset)
+
+    def _ridden(self, particle: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        # where points riding on particles are now: the particle, and the offset turned with the body
         p = self.particles
+        if len(particle) == 0:
+            return np.zeros((0, self.dimension))
+        if not offset.any():
+            return p.positions[particle].copy()
         if self.rigid is not None:
             rotation = self.rigid.rotation_matrix
         else:
             rotation = rigid_fit(p.mass, p.reference_positions, p.positions).rotation
-        return p.positions[self._probe_particle] + self._probe_offset @ rotation.T
+        return p.positions[particle] + offset @ rotation.T
 
     def motion(self) -> dict[str, float]:
         """Rigid part of the motion: r_g (m), its velocity (m/s) and attitude (rad), by DOF name."""
@@ -375,7 +393,8 @@ class Body:
         return self.gauges.read(self.solid.strain())
 
     def series_columns(self) -> list[str]:
-        """series.csv column names: motion, forces (fluid, total, contact), moment, largest wall overlap, gauges."""
+        """series.csv column names: motion, forces (fluid, total, contact), moment, largest wall overlap, sub-steps,
+        surface pressures, marker positions (<marker>_x, ...), gauges."""
         d = self.dimension
         axes = "xyz"[:d]
         cols = list(self.motion().keys())
@@ -383,6 +402,7 @@ class Body:
         cols += ["mz"] if d == 2 else ["mx", "my", "mz"]
         cols += ["contact_overlap"]
         cols += ["substeps"] + list(self.surface_names)
+        cols += [f"{m}_{a}" for m in self.marker_names for a in axes]
         return [f"{self.name}.{c}" for c in cols] + [f"{g}.strain" for g in self.gauge_names]
 
     def series_values(self, pressure_at=None) -> list[float]:
@@ -399,6 +419,7 @@ class Body:
         values += [float(self.substeps)]
         if self.surface_names:
             values += [float(v) for v in pressure_at(self.surface_probe_positions())]
+        values += [float(v) for v in self.marker_positions().reshape(-1)]
         return values + [float(s) for s in self.strains()]
 
     # --- checkpoints -------------------------------------------------------------------------

@@ -23,6 +23,8 @@ def series_units(run_dir: Path, columns) -> dict[str, str]:
     unit_of = {q: (b[1].rstrip(")") if per_metre else b[0]) if len(b) == 2 else b[0] for q, b in both.items()}
     probes = {p.get("name"): unit_of.get(p.get("quantity"), "") for p in case.get("probes", [])}
     bodies = {b.get("name") for b in case.get("bodies", [])}
+    markers = {f"{b.get('name')}.{m.get('name')}_{a}" for b in case.get("bodies", []) for m in b.get("markers", [])
+               for a in "xyz"}
     body_units = {**{a: "m" for a in "xyz"}, **{f"v{a}": "m/s" for a in "xyz"},
                   **{a: "rad" for a in ("angle", "roll", "pitch", "yaw")},
                   **{f"f{a}": "N/m" if per_metre else "N" for a in "xyz"},
@@ -34,6 +36,8 @@ def series_units(run_dir: Path, columns) -> dict[str, str]:
         body, _, quantity = c.rpartition(".")
         if c in probes:
             units[c] = probes[c]
+        elif c in markers:
+            units[c] = "m"
         elif body in bodies:
             units[c] = body_units.get(quantity, "Pa")   # the rest are the body's surface pressure probes
         else:
