@@ -32,12 +32,13 @@ NAMES = sorted(EXPECTED - {"cip-advection"})
 KNOWN_FAILING = {
     ("zalesak", "100_shape_error_ratio"):
         "issue 3: CIP shape error with particles only 1.5x smaller (target 2x): the slot's inner corners",
-    ("cylinder-slamming", "R10_compressible_max_deviation"):
-        "issue 5: C_s follows Campbell & Weynberg near s/R = 0.15 but runs 40-70 % above it at s/R 0.2-0.4 "
-        "(target 25 %); 2D theory (MLM) itself lies 22-37 % above that curve at s/R 0.1-0.25",
-    ("cylinder-slamming", "R10_compressible_mlm_max_deviation"):
-        "issue 5: at R/dx = 10 the binned C_s is -27 / +28 % from the modified Logvinovich model at "
-        "s/R = 0.15 / 0.25 (R/dx = 20 is within 13 %)",
+    ("cylinder-slamming", "R20_compressible_max_deviation"):
+        "issue 5: with the gas compressible C_s carries the slow oscillation of the gas film between the "
+        "body and the water (+-0.5): 28 % from Campbell & Weynberg at s/R = 0.13-0.18 (target 25 %); the "
+        "incompressible gas is within 13 % at R/dx = 20 and 18 % at 40 (docs/notes/momentum-transport.md)",
+    ("cylinder-slamming", "R20_compressible_mlm_max_deviation"):
+        "issue 5: the same oscillation, -29 % from the modified Logvinovich model at s/R = 0.13 (25 %); "
+        "the incompressible gas is within 19 % at R/dx = 20",
 }
 
 
@@ -71,6 +72,6 @@ def test_slamming_cylinder_gives_the_water_the_added_mass_of_2d_theory():
     # the part of cylinder-slamming that holds while its Campbell & Weynberg band does not (issue 5):
     # the integral of C_s up to s/R = 0.3 is the added mass (F = V^2 dm_a/ds at constant V), within
     # 10 % of the modified Logvinovich model's 0.928 (regression bound of verification/cylinder_slamming.py)
-    metric = quick_result("cylinder-slamming").metrics["R10_compressible_added_mass_mlm_deviation"]
+    metric = quick_result("cylinder-slamming").metrics["R20_compressible_added_mass_mlm_deviation"]
     assert metric.tolerance == 0.10
     assert metric.value <= metric.tolerance

@@ -23,13 +23,14 @@ from .coupling.contact import advance_bodies
 from .coupling.grid_transfer import (fluid_pressure_at_points, impose_solid_velocity, pressure_at_points,
                                      solid_fraction)
 from .fluid import cip, time_step
+from .fluid.momentum_transport import consistent_velocity
 from .fluid.phases import PhaseProperties, compressibility, mixture_properties, near_bodies
 from .fluid.poisson import make_solver
 from .fluid.pressure import ProjectionInfo, project, subtract_pressure_gradient
 from .fluid.viscosity import add_smagorinsky_viscosity, add_viscous_acceleration
 from .grid.boundary import BoundaryConditions, absorb_liquid, absorbs_liquid, fill_scalar_halos, fill_velocity_halos
 from .grid.staggered import CENTRE, FACES, StaggeredGrid
-from .numerics import FSI_PRESSURES, Numerics, make_phi_scheme
+from .numerics import FSI_PRESSURES, MOMENTUM_TRANSPORTS, Numerics, make_phi_scheme
 from .operators.staggered_ops import velocity_faces_to_location
 
 #: Stand-in properties of the solid phase until the SPH solid fills phi_solid.
@@ -83,6 +84,9 @@ class Model:
         self.numerics = numerics or Numerics()
         if self.numerics.fsi_pressure not in FSI_PRESSURES:
             raise ValueError(f"unknown fsi_pressure {self.numerics.fsi_pressure!r}; known: {FSI_PRESSURES}")
+        if self.numerics.momentum_transport not in MOMENTUM_TRANSPORTS:
+            raise ValueError(f"unknown momentum_transport {self.numerics.momentum_transport!r}; "
+                             f"known: {MOMENTUM_TRANSPORTS}")
         self.phi_scheme = make_phi_scheme(self.numerics)  # cip.ClippedCIP or thinc.THINC
         self.solver = make_solver(self.numerics.poisson)
         self.time = 0.0
@@ -366,11 +370,17 @@ class Model:
             hi = (shape[0] - 1, shape[1] - 1, shape[2] - g.sz)
             velocity_faces_to_location(u, v, w, loc, lo, hi, g.sz, self._advecting[loc_index])
         reverse = bool(self.step_count % 2)
+        consistent = self.numerics.momentum_transport == "consistent"
+        start = [vc.copy() for vc in self.velocity] if consistent else None
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             a = self._advecting[c]
             cip.cip_advect(self.velocity[c], self.velocity_gradient[c], a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
                            reverse=reverse)
+        if consistent:
+            # the faces next to a density jump: momentum carried with the mass fluxes, CIP elsewhere
+            ranges = [self._update_range(c) for c in range(g.dimension)]
+            consistent_velocity(g, self.density, start, self.velocity, self.velocity_gradient, ranges, dt, reverse)
         fill_velocity_halos(g, self.bcs, self.velocity, self.time + dt, set_normal=False)
         return [vc.copy() for vc in self.velocity[:g.dimension]]
 

@@ -13,6 +13,9 @@ from .fluid import cip, thinc
 #: Numerics.fsi_pressure: the pressures an elastic body's load M12 can take
 FSI_PRESSURES = ("grid", "fluid")
 
+#: Numerics.momentum_transport: the transport of the face velocities (M3)
+MOMENTUM_TRANSPORTS = ("cip", "consistent")
+
 #: Numerics.phi_scheme: the advection of phi_liquid, a strategy built once from the numerics
 PHI_SCHEMES = {"cip": lambda n: cip.ClippedCIP(volume_correction=n.phi_volume_correction),
                "thinc": lambda n: thinc.THINC()}
@@ -41,6 +44,9 @@ class Numerics:
     #: fraction of U / dx (U the largest face speed of u*): the solve is repeated at a tighter
     #: tolerance when the relative residual ``poisson_rtol`` alone did not get there
     divergence_tolerance: float = 1e-8
+    #: "consistent": the faces next to a density jump carry their momentum with their mass fluxes
+    #: (fluid/momentum_transport.py), CIP elsewhere; "cip": CIP on every face
+    momentum_transport: str = "consistent"
     #: one-sided free-surface particles repairing phi_liquid (docs/method.md section 3, M2, M6)
     free_surface_particles: bool = False
     particles_per_cell: int | None = None   # default 4 in 2D, 8 in 3D

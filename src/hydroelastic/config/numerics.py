@@ -33,6 +33,11 @@ class NumericsSpec(SpecModel):
     phi_scheme: Literal["cip", "thinc"] = spec_field("cip", unit="", doc="advection of the liquid fraction: "
                                                  "\"cip\" (M3, clipped to [0, 1]) or \"thinc\" (THINC/WLIC, "
                                                  "conservative flux form, fluid/thinc.py)")
+    momentum_transport: Literal["cip", "consistent"] = spec_field(
+        "consistent", unit="", doc="transport of the face velocities (M3): \"cip\", CIP on every face; "
+        "\"consistent\", the faces whose CIP stencil sees a density ratio above 2 carry their momentum with the "
+        "mass fluxes of their own density (first-order upwind, fluid/momentum_transport.py), so a light phase "
+        "cannot take a heavy one's momentum, CIP elsewhere")
     free_surface_particles: bool = spec_field(False, unit="", doc="one-sided free-surface particles repair the "
                                           "liquid fraction (docs/method.md section 3, M2, M6)")
     particles_per_cell: int | None = spec_field(None, unit="1", doc="target particles per band cell; default 4 in "

@@ -14,8 +14,8 @@ experiments; 2D theory, the modified Logvinovich model (Korobkin 2004;
 (``*_mlm_max_deviation``; the model holds until Wagner's contact point nears the equator at s/R =
 0.36), and its added mass, the integral of C_s over s/R (von Karman: F = V^2 dm_a/ds at constant
 speed), to the model's at s/R = 0.3 (``*_added_mass_mlm_deviation``, ADDED_MASS_TOLERANCE). The
-binned C_s stays above Campbell & Weynberg beyond s/R = 0.25: the computed bottom pressure does not
-fall as the flow nears separation.
+quick version runs R/dx = 20 with the gas compressible (the library's default gas), the full one R/dx
+= 20 and 40, each with the gas compressible and incompressible.
 
 Measured studies: docs/notes/cylinder-slamming.md (the slamming runs, the gas, the set-up).
 """
@@ -183,7 +183,7 @@ def cylinder_slamming(quick: bool) -> VerificationResult:
     """Binned C_s within 25 % of Campbell & Weynberg for 0.1 <= s/R <= 0.4, and falling with s."""
     result = VerificationResult("cylinder-slamming")
     if quick:
-        runs = [slam(10, True, s_end=0.42)]
+        runs = [slam(20, True, s_end=0.42)]
     else:
         # two resolutions, each with the gas compressible and incompressible (the issue's report)
         runs = [slam(20, True), slam(20, False), slam(40, True), slam(40, False)]
