@@ -141,13 +141,14 @@ def test_round_trip_rich_case(tmp_path):
 
 
 def test_absorbing_open_lid_reaches_the_model():
-    """cylinder-entry's lid absorbs the spray (Outflow absorb_liquid); a plain outflow face does not."""
+    """An open lid set to absorb the spray (Outflow absorb_liquid) reaches the model; a plain outflow face does not."""
     from hydroelastic.cases.builder import boundary_conditions
     from hydroelastic.grid.boundary import Outflow
-    lid = boundary_conditions(load_case("cylinder-entry")).faces[1][1]
+    lid = boundary_conditions(load_case("cylinder-entry", ["boundaries.y_high.absorb_liquid=true"])).faces[1][1]
     assert isinstance(lid, Outflow) and lid.absorb_liquid and lid.pressure == 0.0
-    plain = boundary_conditions(load_case("hydrostatic")).faces[1][1]
-    assert isinstance(plain, Outflow) and not plain.absorb_liquid
+    for name in ("hydrostatic", "cylinder-entry"):
+        plain = boundary_conditions(load_case(name)).faces[1][1]
+        assert isinstance(plain, Outflow) and not plain.absorb_liquid
 
 
 def test_overrides():

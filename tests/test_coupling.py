@@ -440,7 +440,8 @@ def test_presets_apply_and_the_command_line_wins():
     # both presets ring at the ring's own frequency with these settings (docs/cases/cylinder-entry.md)
     assert (quick.time.max_dt, quick.numerics.body_gas_compressible) == (5e-5, False)
     assert (paper.time.max_dt, paper.numerics.body_gas_compressible) == (5e-5, False)
-    assert quick.boundaries.y_high.absorb_liquid and paper.boundaries.y_high.absorb_liquid
+    # a plain open top: the spray no longer needs a lid that absorbs it (issue 26)
+    assert not quick.boundaries.y_high.absorb_liquid and not paper.boundaries.y_high.absorb_liquid
     assert quick.numerics.fsi_pressure == paper.numerics.fsi_pressure == "fluid"
 
 

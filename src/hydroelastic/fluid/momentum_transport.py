@@ -33,7 +33,6 @@ from scipy import ndimage
 from ..backend import FLOAT, loop_driver, prange
 from ..grid.staggered import FACES
 from ..operators.staggered_ops import centres_to_faces_average
-from .cip import central_gradient
 
 #: The consistent transport is used where the largest face density within the CIP stencil is
 #: more than this many times the smallest. A light face next to a heavy one amplifies a
@@ -123,6 +122,23 @@ def interface_faces(grid, rho_face: np.ndarray) -> np.ndarray:
     return high > DENSITY_RATIO * low
 
 
+#: Cells the transport's box reaches beyond the faces it serves: one for the sweeps' own box
+#: (they leave the outermost layer alone) and one per axis for the upwind neighbour, plus one spare.
+MARGIN = 3
+
+
+def _region(mask: np.ndarray, dims: int) -> tuple[slice, ...]:
+    """The storage box around the True entries of ``mask``, MARGIN wider on each swept axis (clipped)."""
+    region = []
+    for d in range(3):
+        if d >= dims:
+            region.append(slice(None))
+            continue
+        hit = np.flatnonzero(mask.any(axis=tuple(a for a in range(3) if a != d)))
+        region.append(slice(max(int(hit[0]) - MARGIN, 0), int(hit[-1]) + MARGIN + 1))
+    return tuple(region)
+
+
 def consistent_velocity(grid, density: np.ndarray, start: list[np.ndarray], velocity: list[np.ndarray],
                         gradients: list[np.ndarray], ranges, dt: float, reverse: bool) -> int:
     """Overwrite CIP's velocity on the interface faces with the mass-momentum consistent one; returns their count.
@@ -132,8 +148,11 @@ def consistent_velocity(grid, density: np.ndarray, start: list[np.ndarray], velo
     ``gradients``: the CIP gradients of ``velocity``, reset to central differences on those faces;
     ``ranges``: per component, the storage range [lo, hi) the momentum equation updates.
     Postcondition: off the interface faces ``velocity`` and ``gradients`` are CIP's, untouched.
+    The transport runs only over the box that holds the interface faces (:func:`_region`): its
+    result there is the whole grid's, bit for bit.
     """
     count = 0
+    inv2dx = 0.5 / grid.dx
     for c in range(grid.dimension):
         rho_f = face_density(grid, density, c)
         mask = np.zeros(rho_f.shape, dtype=bool)
@@ -142,10 +161,19 @@ def consistent_velocity(grid, density: np.ndarray, start: list[np.ndarray], velo
         mask[inside] = interface_faces(grid, rho_f)[inside]
         if not mask.any():
             continue
-        rho, u = transport(grid, rho_f, start, c, dt, reverse)
-        mask &= rho > 0.0
-        count += int(np.count_nonzero(mask))
-        velocity[c][mask] = u[mask]
-        central = central_gradient(velocity[c], grid.dx, lo, hi, grid.sz)
-        gradients[c][:, mask] = central[:, mask]
+        region = _region(mask, grid.dimension)
+        sub_start = [np.ascontiguousarray(v[region]) for v in start]
+        rho, u = transport(grid, rho_f[region], sub_start, c, dt, reverse)
+        sub_mask = mask[region] & (rho > 0.0)
+        count += int(np.count_nonzero(sub_mask))
+        target = velocity[c][region]  # a view: the writes below land in velocity[c]
+        target[sub_mask] = u[sub_mask]
+        # Yabe's profile restarts from the new values: central differences, as cip.central_gradient
+        i, j, k = (n + (r.start or 0) for n, r in zip(np.nonzero(sub_mask), region))
+        f = velocity[c]
+        sz = grid.sz
+        grad = gradients[c]
+        grad[0, i, j, k] = (f[i + 1, j, k] - f[i - 1, j, k]) * inv2dx
+        grad[1, i, j, k] = (f[i, j + 1, k] - f[i, j - 1, k]) * inv2dx
+        grad[2, i, j, k] = (f[i, j, k + sz] - f[i, j, k - sz]) * inv2dx
     return count
