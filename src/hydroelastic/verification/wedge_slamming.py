@@ -80,10 +80,10 @@ def mlm_force_coefficient(beta: float) -> float:
     return 2.0 * k * value
 
 
-def wedge_entry(deadrise_deg: float, cells_per_half_breadth: int, compressible: bool = False) -> dict:
-    """Rigid wedge driven down at 2.8 m/s from one cell above still water until Wagner's c reaches B.
+def wedge_model(deadrise_deg: float, cells_per_half_breadth: int, compressible: bool = False):
+    """(model, body, t_contact, t_end): the wedge one cell above still water, driven down at 2.8 m/s.
 
-    Returns the time since the apex's contact (s), Wagner's c / B and F / (rho V^3 t) (buoyancy removed).
+    t_contact (s): when its apex reaches the surface; t_end (s): when Wagner's c reaches B.
     """
     beta = math.radians(deadrise_deg)
     dx = HALF_BREADTH / cells_per_half_breadth
@@ -95,9 +95,18 @@ def wedge_entry(deadrise_deg: float, cells_per_half_breadth: int, compressible: 
                (x0 - HALF_BREADTH, knuckle)]
     pos, vol = shapes.polygon(outline, DRIVEN_SPACING * dx)
     model, body = driven_body("wedge", pos, vol, dx, compressible=compressible)
+    t_contact = dx / SLAM_SPEED
+    return model, body, t_contact, t_contact + HALF_BREADTH / (wagner_contact_rate(beta) * SLAM_SPEED)
+
+
+def wedge_entry(deadrise_deg: float, cells_per_half_breadth: int, compressible: bool = False) -> dict:
+    """Rigid wedge driven down at 2.8 m/s from one cell above still water until Wagner's c reaches B.
+
+    Returns the time since the apex's contact (s), Wagner's c / B and F / (rho V^3 t) (buoyancy removed).
+    """
+    beta = math.radians(deadrise_deg)
+    model, body, t_contact, t_end = wedge_model(deadrise_deg, cells_per_half_breadth, compressible)
     v, rate = SLAM_SPEED, wagner_contact_rate(beta)
-    t_contact = dx / v
-    t_end = t_contact + HALF_BREADTH / (rate * v)
     label = f"{deadrise_deg:g} degrees, B/dx = {cells_per_half_breadth}"
     progress(f"{label}: {' x '.join(map(str, model.grid.cells[:2]))} cells, until c = B")
     t, coefficient = [], []
