@@ -5,6 +5,9 @@ and the momentum: the properties asserted are exact ones of that form, not fitte
 """
 from __future__ import annotations
 
+import csv
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -144,3 +147,27 @@ def test_dam_break_obstacle_at_twice_the_tutorial_resolution_runs_through_the_ov
     steps = result.summary["time_step"]
     assert steps["smallest_s"] >= 0.1 * steps["median_s"], steps
     assert result.summary["time"] == pytest.approx(0.45)
+
+
+def test_the_elastic_gate_opens_smoothly_on_a_coarse_grid(tmp_path):
+    """validation/cases/elastic-gate.toml at dx = 4 mm to t = 0.12 s: the plate opens, the step holds.
+
+    The water pushes the rubber plate's foot out; at dx = 4 mm it opens to 32 mm at t = 0.1 s and
+    recedes slowly (36 mm at 0.11 s at dx = 1 mm, settling near 22 mm: docs/notes/momentum-transport.md).
+    Asserted: it opens to more than 20 mm, never snaps back (after its widest it stays above half of
+    it; with CIP on every face the same case at dx = 1 mm swung back to -30 mm and stalled), no step
+    falls below a tenth of the median (issue 26's target), and the run ends at t = 0.12 s.
+    """
+    case = Path(__file__).resolve().parents[1] / "validation" / "cases" / "elastic-gate.toml"
+    result = run(case, tmp_path / "gate", overrides={"grid.dx": 0.004, "time.end": 0.12,
+                                                       "output.fields_interval": 0.12})
+    steps = result.summary["time_step"]
+    assert steps["smallest_s"] >= 0.1 * steps["median_s"], steps
+    assert result.summary["time"] == pytest.approx(0.12)
+    with open(tmp_path / "gate" / "series.csv") as f:
+        rows = list(csv.DictReader(f))
+    tip = np.array([float(r["gate.tip_x"]) for r in rows])
+    opening = tip - tip[0]
+    widest = int(np.argmax(opening))
+    assert opening[widest] > 0.020, opening
+    assert np.min(opening[widest:]) > 0.5 * opening[widest], opening
