@@ -1,7 +1,10 @@
 """Mass-momentum consistent transport of the face velocities (fluid/momentum_transport.py).
 
 The transport is a flux form with one flux F per control-volume face for both the face density
-and the momentum: the properties asserted are exact ones of that form, not fitted numbers.
+and the momentum: the unit tests assert exact properties of that form (a uniform velocity kept,
+mass and momentum conserved to round-off, only the interface faces touched). The last two run
+violent flows that stalled or snapped back with CIP on every face, against issue 26's target for
+the time step (none below a tenth of the run's median).
 """
 from __future__ import annotations
 
