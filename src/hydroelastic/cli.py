@@ -257,9 +257,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                 print(f"  {key}: {value}")
         steps = summary.get("time_step") or {}
         if steps:
-            print(f"  time step: smallest {steps['smallest_s']:.3g} s at t = {steps['smallest_time_s']:.4g} s (set by "
-                  f"{steps['smallest_limited_by'].replace('_', ' ')}), median {steps['median_s']:.3g} s, largest "
-                  f"{steps['largest_s']:.3g} s")
+            from hydroelastic.fluid.time_step import describe_steps
+            print(f"  time step: {describe_steps(steps)}")
         for body, contact in (summary.get("contact") or {}).items():
             if contact["wall_overlap_max_spacings"] > 0 or contact["body_overlap_max_spacings"] > 0:
                 print(f"  contact: body '{body}' overlapped a wall by at most {contact['wall_overlap_max_spacings']:.3g}"

@@ -371,7 +371,7 @@ class Model:
             velocity_faces_to_location(u, v, w, loc, lo, hi, g.sz, self._advecting[loc_index])
         reverse = bool(self.step_count % 2)
         consistent = self.numerics.momentum_transport == "consistent"
-        start = [vc.copy() for vc in self.velocity] if consistent else None
+        start = self.snapshot_velocity() if consistent else None
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             a = self._advecting[c]

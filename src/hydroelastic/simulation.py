@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .fluid.time_step import StepHistory, limiting
+from .fluid.time_step import StepHistory, describe_steps, limiting
 from .grid.boundary import absorbs_liquid
 from .grid.staggered import StaggeredGrid
 from .io.atomic import atomic_write_text, naming
@@ -370,9 +370,7 @@ class Simulation:
                      f"mean {summary['solid_substeps_mean']:.1f}, max {summary['solid_substeps_max']}")
         steps_taken = summary["time_step"]
         if steps_taken:
-            self.log(f"time step: smallest {steps_taken['smallest_s']:.3g} s at t = {steps_taken['smallest_time_s']:.4g} s "
-                     f"(set by {steps_taken['smallest_limited_by'].replace('_', ' ')}), median "
-                     f"{steps_taken['median_s']:.3g} s, largest {steps_taken['largest_s']:.3g} s")
+            self.log(f"time step: {describe_steps(steps_taken)}")
             if steps_taken["smallest_s"] < 0.1 * steps_taken["median_s"]:
                 self.log("the step fell below a tenth of its median: the flow sped up somewhere (a spray's air, an "
                          "impact); see series.csv and the fields at that time")

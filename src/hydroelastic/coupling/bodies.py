@@ -243,9 +243,7 @@ class Body:
 
     def near_wall(self, dt: float) -> bool:
         """Whether a particle may touch one of the body's walls within dt (s)."""
-        if self._walls is None or not self.walls:
-            return False
-        return bool(np.min(self._walls.distances(self.particles.positions)) < self.reach(dt))
+        return self._walls is not None and self._walls.near(self.particles.positions, self.reach(dt))
 
     def advance(self, dt: float) -> int:
         """Move the body over the fluid step dt (s) under the current fluid load; returns the sub-steps taken."""

@@ -121,3 +121,10 @@ class StepHistory:
         return {"smallest_s": float(dt[k]), "smallest_time_s": float(self.time[k]),
                 "smallest_limited_by": self.NAMES[limit[k]], "median_s": float(np.median(dt[own])),
                 "largest_s": float(np.max(dt[own])), "limited_by": {n: c for n, c in counts.items() if c}}
+
+
+def describe_steps(summary: dict) -> str:
+    """One line for :meth:`StepHistory.summary`: the smallest step (when, what set it), the median, the largest."""
+    return (f"smallest {summary['smallest_s']:.3g} s at t = {summary['smallest_time_s']:.4g} s (set by "
+            f"{summary['smallest_limited_by'].replace('_', ' ')}), median {summary['median_s']:.3g} s, largest "
+            f"{summary['largest_s']:.3g} s")

@@ -270,7 +270,6 @@ class WallContact:
             return 0.0
         return float(_wall_energy(positions, self.radius, self.stiffness, self.normals, self.offsets))
 
-
     def omega(self) -> float:
         """The largest contact frequency sqrt(k_a / m_a) of the particles (rad/s), as against a rigid wall."""
         return float(np.sqrt(np.max(self.stiffness / self.mass))) if len(self.mass) else 0.0
