@@ -31,3 +31,14 @@ def test_every_property_test_is_derandomized_without_deadline(module):
         assert used.derandomize, f"{module}.{name} draws new examples each run"
         assert used.deadline is None, f"{module}.{name} has a deadline of {used.deadline}"
         assert used.database is None, f"{module}.{name} replays examples from a database"
+
+
+def test_no_test_measures_its_own_speed():
+    """Timings stay in benchmarks/ (machines are shared and noisy): no test reads a timer to assert on it.
+    The monotonic clock is allowed only as a bound on waiting for another process (a hang guard)."""
+    here = os.path.dirname(__file__)
+    timers = ("perf_counter", "process_time", "time.time(")
+    offenders = [f"{name}:{i}" for name in sorted(os.listdir(here)) if name.endswith(".py") and name != "test_suite.py"
+                 for i, line in enumerate(open(os.path.join(here, name), encoding="utf-8"), 1)
+                 if any(t in line for t in timers)]
+    assert not offenders, f"tests that time themselves: {offenders}"

@@ -126,10 +126,8 @@ def test_zip_with_lists_of_different_lengths_is_one_line(tmp_path, capsys):
 def test_two_values_two_jobs_one_interrupted_then_resumed(tmp_path, capsys):
     out = tmp_path / "sweep"
     lines: list[str] = []
-    start = time.perf_counter()
     outcome = run_sweep("dam-break", TINY + [SWEPT], out, jobs=2, log=lines.append,
                         stop_after_steps={"density=1000": 20})   # as if Ctrl-C reached that run at step 20
-    first = time.perf_counter() - start
     assert outcome.status == {"density=998": "finished", "density=1000": "interrupted"}
     assert outcome.exit_code == 3
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["density=1000", "density=998"]
@@ -183,7 +181,6 @@ def test_two_values_two_jobs_one_interrupted_then_resumed(tmp_path, capsys):
     assert main(args[:-2]) == 0
     assert capsys.readouterr().err.count("sweep: kept") == 2
     assert {p: p.stat().st_mtime_ns for p in out.rglob("*") if p.is_file() and p.parent != out} == before
-    assert first < 300
 
 
 def test_a_changed_case_runs_afresh_and_csv_marks_runs_not_run(tmp_path):

@@ -9,7 +9,6 @@ order. Every bound says where it comes from.
 from __future__ import annotations
 
 import math
-import time
 import warnings
 
 import numpy as np
@@ -365,9 +364,6 @@ def test_breaking_height_tends_to_the_deep_and_shallow_limits():
         breaking_height(0.0, 2.0)
 
 
-def test_the_tanker_wave_is_made_fast():
-    start = time.perf_counter()
+def test_the_tanker_wave_solves_at_a_moderate_order():
     w = make_wave("stream-function", **TANKER, current=U_TANKER)
-    elapsed = time.perf_counter() - start
-    assert elapsed < 0.5  # made once per run; measured ~5 ms
     assert 10 <= w.order <= 32
