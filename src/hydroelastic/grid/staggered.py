@@ -19,26 +19,68 @@ CENTRE, XFACE, YFACE, ZFACE = "centre", "x-face", "y-face", "z-face"
 FACES = (XFACE, YFACE, ZFACE)
 
 
-@dataclass(frozen=True)
+class AnisotropicGridError(ValueError):
+    """A code path that takes one cell size was handed a grid whose cells differ in size per axis."""
+
+
+@dataclass(frozen=True, init=False)
 class StaggeredGrid:
-    """A uniform Cartesian MAC grid of ``cells`` cubic cells of side ``dx`` (m) from ``origin`` (m)."""
+    """A Cartesian MAC grid of ``cells`` box cells of sides ``spacing`` (m per axis) from ``origin`` (m).
+
+    ``dx`` given to the constructor is one number (cubic cells) or one value per axis (cells
+    longer than they are tall: a flume's 4:1 cells). The z spacing of a 2D grid is its x spacing
+    (the unit depth of docs/grid.md); nothing differences along z there (stride 0).
+    """
 
     cells: tuple[int, int, int]
-    dx: float
-    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    dimension: int = 2
+    spacing: tuple[float, float, float]
+    origin: tuple[float, float, float]
+    dimension: int
 
-    def __post_init__(self):
-        cells = tuple(int(c) for c in self.cells)
+    def __init__(self, cells, dx, origin=(0.0, 0.0, 0.0), dimension: int = 2):
+        cells = tuple(int(c) for c in cells)
         if len(cells) == 2:
             cells = cells + (1,)
-        object.__setattr__(self, "cells", cells)
-        origin = tuple(float(o) for o in self.origin) + (0.0,) * (3 - len(self.origin))
-        object.__setattr__(self, "origin", origin)
-        if self.dimension == 2 and cells[2] != 1:
+        origin = tuple(float(o) for o in origin) + (0.0,) * (3 - len(origin))
+        if dimension == 2 and cells[2] != 1:
             raise ValueError("a 2D grid has exactly one cell in z")
-        if min(cells) < 1 or self.dx <= 0:
+        h = tuple(float(v) for v in np.atleast_1d(np.asarray(dx, dtype=float)))
+        if len(h) == 1:
+            h = h * 3
+        elif len(h) == dimension:
+            h = h + (h[0],) * (3 - len(h))
+        else:
+            raise ValueError(f"dx needs one value or one per axis ({dimension}), got {len(h)}")
+        if min(cells) < 1 or min(h) <= 0 or not all(np.isfinite(h)):
             raise ValueError("grid needs at least one cell per axis and dx > 0")
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "spacing", h)
+        object.__setattr__(self, "origin", origin)
+        object.__setattr__(self, "dimension", int(dimension))
+
+    # --- cell sizes --------------------------------------------------------------------
+    @property
+    def isotropic(self) -> bool:
+        """Whether the cells are cubes (squares in 2D): every axis' spacing equal."""
+        return len(set(self.spacing[:self.dimension])) == 1
+
+    @property
+    def dx(self) -> float:
+        """The one cell size (m) of a grid of cubic cells; an anisotropic grid raises (use ``spacing``)."""
+        if not self.isotropic:
+            raise AnisotropicGridError(
+                f"this code path takes cubic cells; the grid's are {' x '.join(f'{h:g}' for h in self.spacing[:self.dimension])} m")
+        return self.spacing[0]
+
+    @property
+    def min_spacing(self) -> float:
+        """The smallest cell side (m) over the grid's axes (the CFL and length scales use it)."""
+        return min(self.spacing[:self.dimension])
+
+    @property
+    def max_spacing(self) -> float:
+        """The largest cell side (m) over the grid's axes."""
+        return max(self.spacing[:self.dimension])
 
     # --- sizes -----------------------------------------------------------------------
     @property
@@ -58,13 +100,15 @@ class StaggeredGrid:
 
     @property
     def lengths(self) -> tuple[float, float, float]:
-        """Domain extent per axis (m); z extent of a 2D grid is one dx (unit depth per dx)."""
-        return tuple(n * self.dx for n in self.cells)
+        """Domain extent per axis (m); z extent of a 2D grid is one z spacing (unit depth per dx)."""
+        return tuple(n * h for n, h in zip(self.cells, self.spacing))
 
     @property
     def cell_volume(self) -> float:
         """Volume of a cell (m^3 in 3D, m^2 per unit depth in 2D)."""
-        return self.dx ** self.dimension
+        if self.isotropic:
+            return self.spacing[0] ** self.dimension  # as the cubic grid always did, bit for bit
+        return float(np.prod(self.spacing[:self.dimension]))
 
     def shape(self, location: str = CENTRE) -> tuple[int, int, int]:
         """Storage shape (with halos) of an array at ``location``."""
@@ -100,7 +144,7 @@ class StaggeredGrid:
             n = self.shape(location)[a]
             offset = 0.0 if location != CENTRE and FACES.index(location) == a else 0.5
             idx = np.arange(n) - self.halo[a] + offset
-            out.append(self.origin[a] + idx * self.dx)
+            out.append(self.origin[a] + idx * self.spacing[a])
         return tuple(out)
 
     def mesh(self, location: str = CENTRE, interior: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -115,8 +159,8 @@ class StaggeredGrid:
         """Storage index of the cell that contains ``point`` (m), clamped to the interior."""
         idx = []
         for a in range(3):
-            x = point[a] if a < len(point) else self.origin[a] + 0.5 * self.dx
-            i = int(np.floor((x - self.origin[a]) / self.dx))
+            x = point[a] if a < len(point) else self.origin[a] + 0.5 * self.spacing[a]
+            i = int(np.floor((x - self.origin[a]) / self.spacing[a]))
             i = min(max(i, 0), self.cells[a] - 1)
             idx.append(i + self.halo[a])
         return tuple(idx)
