@@ -29,7 +29,7 @@ def _fill(grid, location, f):
 def _viscous(grid, vel, mu, rho, c):
     lo, hi = grid.bounds(FACES[c])
     out = grid.zeros(FACES[c])
-    add_viscous_acceleration(vel, mu, rho, c, grid.dx, 1.0, lo, hi, grid.sz, out)
+    add_viscous_acceleration(vel, mu, rho, c, grid.spacing, 1.0, lo, hi, grid.sz, out)
     sl = grid.interior(FACES[c])
     return out[sl]
 
@@ -37,7 +37,7 @@ def _viscous(grid, vel, mu, rho, c):
 def _eddy(grid, vel, rho, cs):
     mu = grid.zeros(CENTRE)
     lo, hi = grid.bounds()
-    add_smagorinsky_viscosity(vel, rho, mu, cs, grid.dx, lo, hi, grid.sz)
+    add_smagorinsky_viscosity(vel, rho, mu, cs, grid.spacing, lo, hi, grid.sz)
     return mu[grid.interior()]
 
 
@@ -62,8 +62,13 @@ def _quadratic(dim):
     return a, b, q, (1.0, m), (2.0, r)
 
 
-def _polynomial_case(dim, n):
-    grid = StaggeredGrid((n,) * dim, 1.0 / n, dimension=dim)
+#: box cells (issue 24's flume cells): x twice y in 2D; in 3D x = y = 2 z, and a third shape with all three unequal
+BOX = {2: [(2.0, 1.0)], 3: [(2.0, 2.0, 1.0), (1.0, 2.0, 4.0)]}
+
+
+def _polynomial_case(dim, n, aspect=None):
+    h = 1.0 / n if aspect is None else tuple(a / (n * max(aspect)) for a in aspect)
+    grid = StaggeredGrid((n,) * dim, h, dimension=dim)
     a, b, q, (m0, m), (r0, r) = _quadratic(dim)
 
     def u(c):
@@ -92,10 +97,12 @@ def _polynomial_case(dim, n):
     return grid, vel, mu, rho, exact
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_viscous_stress_is_exact_for_quadratic_velocity_and_linear_viscosity(dim):
+@pytest.mark.parametrize("dim, aspect", [(2, None), (3, None)] + [(d, a) for d in (2, 3) for a in BOX[d]])
+def test_viscous_stress_is_exact_for_quadratic_velocity_and_linear_viscosity(dim, aspect):
+    """On cubic and on box cells (each difference over its own axis' spacing) alike."""
     n = 12
-    grid, vel, mu, rho, exact = _polynomial_case(dim, n)
+    grid, vel, mu, rho, exact = _polynomial_case(dim, n, aspect)
+    n = 1.0 / grid.min_spacing  # the round-off bound scales with 1 / h_min^2
     for c in range(dim):
         got = _viscous(grid, vel, mu, rho, c)
         want = exact(c, *grid.mesh(FACES[c]))
@@ -105,11 +112,13 @@ def test_viscous_stress_is_exact_for_quadratic_velocity_and_linear_viscosity(dim
         assert err <= bound, f"component {c}: max error {err:.3g} above the round-off bound {bound:.3g}"
 
 
-@pytest.mark.parametrize("dim", [2, 3])
-def test_eddy_viscosity_is_exact_for_a_linear_velocity(dim):
-    """|S| = sqrt(2 S:S), S = (G + G^T) / 2 for u = a + G x: the eddy viscosity rho (C_s dx)^2 |S| everywhere."""
+@pytest.mark.parametrize("dim, aspect", [(2, None), (3, None)] + [(d, a) for d in (2, 3) for a in BOX[d]])
+def test_eddy_viscosity_is_exact_for_a_linear_velocity(dim, aspect):
+    """|S| = sqrt(2 S:S), S = (G + G^T) / 2 for u = a + G x: the eddy viscosity rho (C_s Delta)^2 |S| everywhere,
+    Delta = dx on cubes and Deardorff's (h_x h_y h_z)^(1/3) (2D: sqrt(h_x h_y)) on box cells."""
     n, cs = 10, 0.17
-    grid = StaggeredGrid((n,) * dim, 0.1, dimension=dim)
+    h = 0.1 if aspect is None else tuple(0.1 * a / max(aspect) for a in aspect)
+    grid = StaggeredGrid((n,) * dim, h, dimension=dim)
     g = RNG.uniform(-2, 2, (3, 3))
     if dim == 2:
         g[2, :] = g[:, 2] = 0.0
@@ -118,7 +127,8 @@ def test_eddy_viscosity_is_exact_for_a_linear_velocity(dim):
     s = 0.5 * (g + g.T)
     norm = math.sqrt(2.0 * np.sum(s * s))
     got = _eddy(grid, vel, rho, cs)
-    want = rho[grid.interior()] * (cs * grid.dx) ** 2 * norm
+    delta = float(np.prod(grid.spacing[:dim])) ** (1.0 / dim)
+    want = rho[grid.interior()] * (cs * delta) ** 2 * norm
     # round-off: differences of O(1) values divided by dx = 0.1, then squared and summed; 100 eps of that
     np.testing.assert_allclose(got, want, rtol=100 * EPS * n, atol=0)
 
@@ -146,10 +156,10 @@ def _smooth_exact(x, y):
     return fx / rho, fy / rho, norm
 
 
-def _smooth_errors(n):
+def _smooth_errors(n, aspect=1):
     """Max-norm errors of the x and y viscous accelerations and of |S|, each relative to the exact
-    field's maximum on the grid."""
-    grid = StaggeredGrid((n, n), 1.0 / n)
+    field's maximum on the grid (``aspect``: cells that many times longer in x than in y)."""
+    grid = StaggeredGrid((n, aspect * n), (1.0 / n, 1.0 / (aspect * n)))
     vel = [_fill(grid, FACES[0], _u), _fill(grid, FACES[1], _v), grid.zeros(FACES[2])]
     mu, rho = _fill(grid, CENTRE, _mu), _fill(grid, CENTRE, _rho)
     errors = []
@@ -159,17 +169,20 @@ def _smooth_errors(n):
         errors.append(np.max(np.abs(_viscous(grid, vel, mu, rho, c) - want)) / np.max(np.abs(want)))
     x, y, _ = grid.mesh(CENTRE)
     cs = 0.2
-    eddy = _eddy(grid, vel, _fill(grid, CENTRE, lambda x, y, z: np.ones_like(x)), cs) / (cs * grid.dx) ** 2
+    delta = math.sqrt(grid.spacing[0] * grid.spacing[1])
+    eddy = _eddy(grid, vel, _fill(grid, CENTRE, lambda x, y, z: np.ones_like(x)), cs) / (cs * delta) ** 2
     want = _smooth_exact(x, y)[2]
     errors.append(np.max(np.abs(eddy - want)) / np.max(np.abs(want)))
     return np.array(errors)
 
 
-def test_viscous_stress_and_strain_rate_converge_at_second_order():
-    """Relative max-norm errors at 16, 32, 64 cells: each halving of dx divides them by 4 (orders
-    1.9-2.1: the O(dx^2) truncation error of central differences, its O(dx^4) remainder still felt at
-    16 cells), and each is below (k dx)^2, a second-order error with a constant below one."""
-    errors = {n: _smooth_errors(n) for n in (16, 32, 64)}
+@pytest.mark.parametrize("aspect", [1, 4])
+def test_viscous_stress_and_strain_rate_converge_at_second_order(aspect):
+    """Relative max-norm errors at 16, 32, 64 cells along x (cubic cells, and cells 4:1): each halving
+    of dx divides them by 4 (orders 1.9-2.1: the O(dx^2) truncation error of central differences, its
+    O(dx^4) remainder still felt at 16 cells), and each is below (k dx)^2, a second-order error with a
+    constant below one."""
+    errors = {n: _smooth_errors(n, aspect) for n in (16, 32, 64)}
     orders = np.log2(np.vstack([errors[16] / errors[32], errors[32] / errors[64]]))
     assert np.all((orders > 1.9) & (orders < 2.1)), orders
     for n, e in errors.items():

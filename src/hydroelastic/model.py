@@ -136,7 +136,7 @@ class Model:
         g = self.grid
         self._reset_velocity_gradients()
         lo, hi = g.bounds()
-        self.phi_liquid_gradient[:] = cip.central_gradient(self.phi_liquid, g.dx, lo, hi, g.sz)
+        self.phi_liquid_gradient[:] = cip.central_gradient(self.phi_liquid, g.spacing, lo, hi, g.sz)
         self.fill_halos()
         self.initial_pressure()
         self.initial_body_flow()
@@ -208,7 +208,7 @@ class Model:
         g = self.grid
         for c in range(g.dimension):
             lo, hi = g.bounds(FACES[c])
-            self.velocity_gradient[c][:] = cip.central_gradient(self.velocity[c], g.dx, lo, hi, g.sz)
+            self.velocity_gradient[c][:] = cip.central_gradient(self.velocity[c], g.spacing, lo, hi, g.sz)
 
     # --- checkpoints ---------------------------------------------------------------------------
     def checkpoint_state(self) -> dict:
@@ -381,7 +381,7 @@ class Model:
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             a = self._advecting[c]
-            cip.cip_advect(self.velocity[c], self.velocity_gradient[c], a[0], a[1], a[2], dt, g.dx, lo, hi, g.sz,
+            cip.cip_advect(self.velocity[c], self.velocity_gradient[c], a[0], a[1], a[2], dt, g.spacing, lo, hi, g.sz,
                            reverse=reverse)
         if consistent:
             # the faces next to a density jump: momentum carried with the mass fluxes, CIP elsewhere
@@ -506,7 +506,8 @@ class Model:
         if self.numerics.les and self.numerics.smagorinsky > 0:
             mu = self.viscosity.copy()
             lo, hi = g.bounds()
-            add_smagorinsky_viscosity(self.velocity, self.density, mu, self.numerics.smagorinsky, g.dx, lo, hi, g.sz)
+            add_smagorinsky_viscosity(self.velocity, self.density, mu, self.numerics.smagorinsky, g.spacing,
+                                      lo, hi, g.sz)
             fill_scalar_halos(g, self.bcs, mu)
         self.effective_viscosity = mu
         old = [vc.copy() for vc in self.velocity[:g.dimension]]
@@ -514,7 +515,7 @@ class Model:
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
             target = self.velocity[c]
-            add_viscous_acceleration(old, mu, self.density, c, g.dx, dt, lo, hi, g.sz, target)
+            add_viscous_acceleration(old, mu, self.density, c, g.spacing, dt, lo, hi, g.sz, target)
             if self.gravity[c] != 0.0:
                 sl = tuple(slice(lo[d], hi[d]) for d in range(3))
                 target[sl] += dt * self.gravity[c]
@@ -542,7 +543,8 @@ class Model:
         (with a compressible gas: div u + dt kappa (p - p^n) = 0 to the solver tolerance).
         """
         kappa = self.compressibility(dt)
-        target = self.numerics.divergence_tolerance * self.max_speed() / self.grid.dx if kappa is None else None
+        target = (self.numerics.divergence_tolerance * self.max_speed() / self.grid.min_spacing
+                  if kappa is None else None)
         info = project(self.grid, self.bcs, self.velocity, self.density, self.pressure, dt, self.solver,
                        kappa=kappa, rtol=self.numerics.poisson_rtol, maxiter=self.numerics.poisson_maxiter,
                        gauge_weight=self.phi_gas, increment=increment, divergence_target=target)
@@ -571,7 +573,7 @@ class Model:
         g = self.grid
         for c in range(g.dimension):
             lo, hi = self._update_range(c)
-            cip.cip_gradient_source(self.velocity[c], advected[c], self.velocity_gradient[c], g.dx, lo, hi, g.sz)
+            cip.cip_gradient_source(self.velocity[c], advected[c], self.velocity_gradient[c], g.spacing, lo, hi, g.sz)
 
     # --- helpers -------------------------------------------------------------------------------
     def _update_range(self, c: int):
@@ -592,9 +594,10 @@ class Model:
         """Largest face-velocity magnitude (m/s) on interior faces next to a cell at least half liquid or solid."""
         return time_step.dense_face_speed(self.grid, self.velocity, self.phi_gas)
 
-    def max_speed(self) -> float:
-        """Largest face-velocity component magnitude (m/s) in the interior."""
-        return time_step.max_face_speed(self.grid, self.velocity)
+    def max_speed(self, courant: bool = False) -> float:
+        """Largest face-velocity component magnitude (m/s) in the interior (``courant``: each component
+        times h_min / h_c, whose CFL number on the smallest side is the component's own)."""
+        return time_step.max_face_speed(self.grid, self.velocity, courant=courant)
 
     def stable_dt(self, cfl: float, max_dt: float, gas_cfl: float | None = None) -> float:
         """Largest stable time step (s) of the fluid: the least of :meth:`step_limits`; max_dt without fluid.

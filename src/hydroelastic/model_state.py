@@ -16,10 +16,15 @@ STATE_ARRAYS = ("phi_liquid", "phi_liquid_gradient", "phi_solid", "phi_gas", "pr
                 "viscosity", "solid_density")
 
 
+def _cell_size(grid):
+    """The cell size (m) a checkpoint records: one number for cubic cells (as always), else one per axis."""
+    return float(grid.spacing[0]) if grid.isotropic else np.asarray(grid.spacing[:grid.dimension])
+
+
 def checkpoint_state(model) -> dict:
     """Everything the next step depends on (arrays with halos, SI units; clock in s and steps)."""
     state: dict = {"time": float(model.time), "step_count": int(model.step_count),
-                   "cells": np.asarray(model.grid.cells), "dx": float(model.grid.dx),
+                   "cells": np.asarray(model.grid.cells), "dx": _cell_size(model.grid),
                    "liquid_absorbed": float(model.liquid_absorbed), "liquid_relaxed": float(model.liquid_relaxed)}
     for c in range(3):
         state[f"velocity_{c}"] = model.velocity[c]
@@ -41,9 +46,10 @@ def checkpoint_state(model) -> dict:
 def restore_state(model, state: dict) -> None:
     """Set the model to a state from :meth:`checkpoint_state` (same grid), bit for bit."""
     cells = tuple(int(n) for n in state["cells"])
-    if cells != tuple(model.grid.cells) or float(state["dx"]) != model.grid.dx:
-        raise ValueError(f"checkpoint grid {cells} cells of {state['dx']} m does not match the case's "
-                         f"{tuple(model.grid.cells)} cells of {model.grid.dx} m")
+    saved = np.broadcast_to(np.asarray(state["dx"], dtype=float), (model.grid.dimension,))
+    if cells != tuple(model.grid.cells) or tuple(saved) != tuple(model.grid.spacing[:model.grid.dimension]):
+        raise ValueError(f"checkpoint grid {cells} cells of {np.asarray(state['dx']).tolist()} m does not match "
+                         f"the case's {tuple(model.grid.cells)} cells of {_cell_size(model.grid)} m")
     model.time = float(state["time"])
     model.step_count = int(state["step_count"])
     model.liquid_absorbed = float(state.get("liquid_absorbed", 0.0))

@@ -103,7 +103,7 @@ class Simulation:
     def _write_fields(self, pvd: PvdCollection, index: int) -> None:
         g: StaggeredGrid = self.model.grid
         name = f"fields/fluid_{index:05d}.vti"
-        write_vti(self.out_dir / name, g.origin, g.dx, g.cells, field_snapshot(self.model), float32=self.float32_fields)
+        write_vti(self.out_dir / name, g.origin, g.spacing, g.cells, field_snapshot(self.model), float32=self.float32_fields)
         pvd.add(self.model.time, name.split("/", 1)[1])
         particles = getattr(self.model, "particles", None)
         if particles is not None:
@@ -141,15 +141,15 @@ class Simulation:
                 raise DivergedError(f"{where}: free-surface particle {int(np.argmax(bad))} has a non-finite "
                                     f"position; likely cause: a time step too large for the flow; lower time.cfl "
                                     f"(now {self.cfl:g}) or time.max_dt (now {self.max_dt:g} s)")
-        speed = model.max_speed()
-        courant = speed * dt / g.dx
+        speed = model.max_speed(courant=True)  # on box cells: scaled to the smallest side
+        courant = speed * dt / g.min_spacing
         # a fixed step must stay below 1 for the next step's CIP; an adaptive one shortens the next
         # step itself, so only a runaway counts: the fastest speed more than quadrupled in one step
         # (with the default cfl 0.25 both limits are 1)
         limit = 1.0 if not self.adaptive else max(1.0, 4.0 * max(self.cfl, self.gas_cfl or 0.0))
         if courant > limit:
             raise DivergedError(f"{where}: Courant number {courant:.3g} > {limit:g} after the step (max speed "
-                                f"{speed:.4g} m/s, dt {dt:.3g} s, dx {g.dx:.4g} m): CIP is unstable there; "
+                                f"{speed:.4g} m/s, dt {dt:.3g} s, dx {g.min_spacing:.4g} m): CIP is unstable there; "
                                 f"lower time.cfl (now {self.cfl:g}) or time.max_dt (now {self.max_dt:g} s)"
                                 + ("" if self.adaptive else ", or set time.adaptive = true"))
         info = model.report.projection
@@ -185,7 +185,7 @@ class Simulation:
         path = self.out_dir / "fields" / f"diverged_{self.model.step_count:06d}.vti"
         path.parent.mkdir(parents=True, exist_ok=True)
         with np.errstate(all="ignore"):
-            write_vti(path, g.origin, g.dx, g.cells, field_snapshot(self.model))
+            write_vti(path, g.origin, g.spacing, g.cells, field_snapshot(self.model))
         return path
 
     def _simulation_state(self, next_out, next_field, field_index, iterations) -> dict:
@@ -247,7 +247,9 @@ class Simulation:
         if resumed_from is not None:
             self.log(f"resumed from {resumed_from.name}: step {model.step_count}, t = {model.time!r} s")
         else:
-            self.log(f"grid {g.cells[:g.dimension]} cells, dx = {g.dx:.6g} m, {g.dimension}D; end time {self.end} s")
+            size = (f"dx = {g.spacing[0]:.6g} m" if g.isotropic else
+                    "cells " + " x ".join(f"{h:.6g}" for h in g.spacing[:g.dimension]) + " m")
+            self.log(f"grid {g.cells[:g.dimension]} cells, {size}, {g.dimension}D; end time {self.end} s")
         wall0 = _time.perf_counter()
         last_checkpoint_wall = wall0
         steps0 = model.step_count

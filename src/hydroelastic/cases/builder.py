@@ -46,11 +46,11 @@ def volume_fraction(grid: StaggeredGrid, region) -> np.ndarray:
     frac = np.zeros(xc.shape)
     offsets = (np.arange(ns) + 0.5) / ns - 0.5
     oz = offsets if grid.dimension == 3 else [0.0]
+    h = grid.spacing
     for ox in offsets:
         for oy in offsets:
             for o3 in oz:
-                frac += region_indicator(region, xc + ox * grid.dx, yc + oy * grid.dx, zc + o3 * grid.dx,
-                                         grid.dimension)
+                frac += region_indicator(region, xc + ox * h[0], yc + oy * h[1], zc + o3 * h[2], grid.dimension)
     return frac / (ns * ns * len(oz))
 
 
@@ -94,10 +94,10 @@ def boundary_conditions(case) -> BoundaryConditions:
 
 
 def build_grid(case) -> StaggeredGrid:
-    """The staggered grid of a case: cells from the domain lengths over dx."""
-    d = case.domain.dimension
-    cells = [int(round((case.domain.upper[a] - case.domain.lower[a]) / case.grid.dx)) for a in range(d)]
-    return StaggeredGrid(tuple(cells), case.grid.dx, tuple(case.domain.lower), dimension=d)
+    """The staggered grid of a case: cells from the domain lengths over each axis' cell size."""
+    d, h = case.domain.dimension, case.spacing
+    cells = [int(round((case.domain.upper[a] - case.domain.lower[a]) / h[a])) for a in range(d)]
+    return StaggeredGrid(tuple(cells), h, tuple(case.domain.lower), dimension=d)
 
 
 #: Model settings that no case key sets: Simulation derives them (solid_threads from numerics.threads and
@@ -165,7 +165,7 @@ def still_water(grid: StaggeredGrid, depth: float) -> np.ndarray:
     """Liquid fraction (1) of the interior cells below the still-water level, ``depth`` (m) above the floor."""
     from ..waves.relaxation import wet_fraction
     vertical = grid.dimension - 1
-    return wet_fraction(depth, grid.mesh(CENTRE)[vertical] - grid.origin[vertical], grid.dx)
+    return wet_fraction(depth, grid.mesh(CENTRE)[vertical] - grid.origin[vertical], grid.spacing[vertical])
 
 
 def wave_zones(case, model: Model):

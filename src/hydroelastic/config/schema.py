@@ -31,6 +31,8 @@ CELL_TOLERANCE = 1e-6  # relative distance of length/dx from a whole number
 MIN_CELLS = 2  # cells along each axis at least (line probes and gradients need two)
 MAX_DENSITY_RATIO = 1e5  # largest density ratio between phases (bodies included) a case may ask for
 MAX_CELLS_LIMIT = 1_000_000_000  # grid.max_cells may be raised up to this, never further
+MAX_ASPECT_RATIO = 8.0  # longest over shortest cell side: the pressure solver's iteration bound is tested to 8:1
+PositiveFloat = Annotated[float, Field(gt=0)]
 
 
 class DomainSpec(SpecModel):
@@ -80,8 +82,22 @@ class DomainSpec(SpecModel):
 class GridSpec(SpecModel):
     """The uniform Cartesian staggered grid."""
 
-    dx: float = spec_field(unit="m", doc="cell size, the same along every axis; domain lengths / dx must be whole, "
-                       f"with at least {MIN_CELLS} cells along each axis", gt=0)
+    dx: PositiveFloat | list[PositiveFloat] = spec_field(
+        unit="m", doc="cell size: one number for cubic cells, or one per axis for box cells (e.g. [0.04, 0.01], a "
+                      f"flume's 4:1 cells; aspect ratio at most {MAX_ASPECT_RATIO:g}); each domain length / its "
+                      f"cell size must be whole, with at least {MIN_CELLS} cells along each axis")
+    def spacing(self, dimension: int) -> list[float]:
+        """The cell size along each of ``dimension`` axes (m) (a list of the wrong length, which the case
+        refuses, reads as its smallest size on every axis so that the other checks can still run)."""
+        if isinstance(self.dx, list):
+            return list(self.dx) if len(self.dx) == dimension else [min(self.dx)] * dimension
+        return [self.dx] * dimension
+
+    @property
+    def isotropic(self) -> bool:
+        """Whether the cells are cubes (one size, or one repeated per axis)."""
+        return not isinstance(self.dx, list) or len(set(self.dx)) <= 1
+
     max_cells: int = spec_field(50_000_000, unit="1", doc="guard: refuse a grid with more cells than this (about 0.5 kB "
                             "of memory per cell)", gt=0, le=MAX_CELLS_LIMIT)
 
@@ -243,12 +259,13 @@ class BoundariesSpec(SpecModel):
                                     json_schema_extra={"unit": ""})
 
 
-def _cell_counts(lengths: list[float], dx: float) -> list[float]:
-    """Domain lengths / dx, as floats (inf when the ratio overflows)."""
+def _cell_counts(lengths: list[float], dx: float | list[float]) -> list[float]:
+    """Domain lengths / dx (one size or one per axis), as floats (inf when the ratio overflows)."""
     out = []
-    for length in lengths:
+    sizes = dx if isinstance(dx, list) else [dx] * len(lengths)
+    for length, h in zip(lengths, sizes):
         try:
-            out.append(length / dx)
+            out.append(length / h)
         except (OverflowError, ZeroDivisionError):
             out.append(math.inf)
     return out
@@ -349,7 +366,7 @@ class Case(SpecModel):
                     + self._profile_problems()
                     + self._stability_problems() + wave_problems(self)
                     + body_problems(self.bodies, self.domain.dimension, self.domain.lower, self.domain.upper,
-                                    self.grid.dx))
+                                    min(self.spacing)))
         if problems:
             raise CaseProblems(problems)
         if self.domain.dimension == 3:
@@ -361,7 +378,7 @@ class Case(SpecModel):
     @property
     def cells(self) -> tuple[int, int, int]:
         """Cells along x, y, z (nz = 1 in 2D)."""
-        n = [int(round(c)) for c in _cell_counts(self.domain.lengths, self.grid.dx)]
+        n = [int(round(c)) for c in _cell_counts(self.domain.lengths, self.spacing)]
         return (n[0], n[1], n[2] if len(n) == 3 else 1)
 
     @property
@@ -372,6 +389,8 @@ class Case(SpecModel):
     def _grid_problems(self) -> list[tuple[str, Any, str]]:
         """At least 2 cells along each axis (MIN_CELLS), at most grid.max_cells in all, whole cell counts."""
         lengths, dx, limit = self.domain.lengths, self.grid.dx, self.grid.max_cells
+        if isinstance(dx, list):
+            return self._box_cell_problems()
         counts = _cell_counts(lengths, dx)
         text = ", ".join(short_float(v) for v in lengths)
 
@@ -398,14 +417,55 @@ class Case(SpecModel):
         ratio = ", ".join(short_float(c) for c in counts)
         return [("grid.dx", dx, f"domain lengths {text} m are not whole multiples of dx ({ratio} cells); {tip()}")]
 
+    def _box_cell_problems(self) -> list[tuple[str, Any, str]]:
+        """grid.dx given per axis: one value per axis, aspect ratio bounded, whole cell counts on each axis."""
+        d, dx, lengths, limit = self.domain.dimension, self.grid.dx, self.domain.lengths, self.grid.max_cells
+        if len(dx) != d:
+            return [("grid.dx", dx, f"needs one cell size or {d} (one per axis, domain.dimension = {d}), "
+                                    f"got {len(dx)}")]
+        if max(dx) > MAX_ASPECT_RATIO * min(dx):
+            return [("grid.dx", dx, f"cells {max(dx) / min(dx):.3g}:1 exceed the aspect ratio "
+                                    f"{MAX_ASPECT_RATIO:g}:1 the pressure solver is tested to")]
+        problems = []
+        counts = _cell_counts(lengths, dx)
+        for axis, (n, h, length) in enumerate(zip(counts, dx, lengths)):
+            if not _whole(n):
+                near = max(MIN_CELLS, int(round(n))) if math.isfinite(n) else MIN_CELLS
+                problems.append(("grid.dx", dx, f"the {AXES[axis]} length {short_float(length)} m is not a whole "
+                                 f"number (at least {MIN_CELLS}) of cells of {short_float(h)} m "
+                                 f"({short_float(n)}); try {AXES[axis]} size {length / near:.10g} m ({near} cells)"))
+        total = math.prod(counts)
+        if not problems and total > limit * (1 + CELL_TOLERANCE):
+            problems.append(("grid.dx", dx, f"gives {_count_text(total)} cells, more than grid.max_cells = {limit}; "
+                                            "use larger cells"))
+        if not self.grid.isotropic:
+            # paths that still take one cell size: the SPH coupling and the free-surface particles
+            if self.bodies:
+                problems.append(("grid.dx", dx, "bodies take cubic cells only so far (their grid coupling uses "
+                                                "one cell size); give grid.dx one value"))
+            if self.numerics.free_surface_particles:
+                problems.append(("numerics.free_surface_particles", True, "the free-surface particles take cubic "
+                                 "cells only so far; give grid.dx one value or set this false"))
+        return problems
+
+    @property
+    def spacing(self) -> list[float]:
+        """The cell size along each axis (m)."""
+        return self.grid.spacing(self.domain.dimension)
+
     def _stability_problems(self) -> list[tuple[str, Any, str]]:
         """A time step that can never be stable; a density ratio beyond what the pressure solver is tested for."""
         problems: list[tuple[str, Any, str]] = []
-        d, dx, t = self.domain.dimension, self.grid.dx, self.time
+        d, t = self.domain.dimension, self.time
+        dx = min(self.spacing)
         nus = [f.viscosity / f.density for f in self.fluids if f.viscosity > 0]
         if nus:
-            # the explicit viscous limit of Model.stable_dt: 0.8 dx^2 / (2 d nu)
-            limit = 0.8 * dx * dx / (2 * d * max(nus))
+            # the explicit viscous limit of Model.stable_dt: 0.8 dx^2 / (2 d nu) on cubic cells,
+            # 0.8 / (2 nu sum_a 1 / h_a^2) on box cells
+            if self.grid.isotropic:
+                limit = 0.8 * dx * dx / (2 * d * max(nus))
+            else:
+                limit = 0.8 / (2 * max(nus) * sum(1.0 / (h * h) for h in self.spacing))
             if t.adaptive and limit < t.min_dt:
                 problems.append(("time.min_dt", t.min_dt, f"the explicit viscous step limit on this grid is "
                                  f"{limit:.3g} s, below the floor: the step can never be stable; use a larger "

@@ -106,14 +106,16 @@ def _fit_problems(case, wave) -> list[tuple[str, Any, str]]:
         problems.append(("waves.absorption_length", w.absorption_length, f"the zones ({short_float(w.generation_length)}"
                          f" + {short_float(w.absorption_length)} wavelengths = {short_float(zones)} m) do not fit in "
                          f"the tank ({short_float(tank)} m along x)"))
-    dx = case.grid.dx
+    spacing = case.spacing
+    dx, dz = spacing[0], spacing[case.domain.dimension - 1]  # along the wave, and vertical
+    along, up = ("dx", "dz") if case.domain.dimension == 3 else ("dx", "dy")
     if wave.length / dx < MIN_CELLS_PER_WAVELENGTH:
-        problems.append(("grid.dx", dx, f"gives {wave.length / dx:.3g} cells per wavelength "
+        problems.append(("grid.dx", case.grid.dx, f"gives {wave.length / dx:.3g} cells per wavelength "
                          f"({short_float(wave.length)} m); a wave needs at least {MIN_CELLS_PER_WAVELENGTH}: "
-                         f"dx <= {short_float(wave.length / MIN_CELLS_PER_WAVELENGTH)} m"))
-    if w.height / dx < MIN_CELLS_PER_HEIGHT:
-        problems.append(("grid.dx", dx, f"gives {w.height / dx:.3g} cells per wave height ({short_float(w.height)} "
-                         f"m); a wave needs at least {MIN_CELLS_PER_HEIGHT}: dx <= "
+                         f"{along} <= {short_float(wave.length / MIN_CELLS_PER_WAVELENGTH)} m"))
+    if w.height / dz < MIN_CELLS_PER_HEIGHT:
+        problems.append(("grid.dx", case.grid.dx, f"gives {w.height / dz:.3g} cells per wave height "
+                         f"({short_float(w.height)} m); a wave needs at least {MIN_CELLS_PER_HEIGHT}: {up} <= "
                          f"{short_float(w.height / MIN_CELLS_PER_HEIGHT)} m"))
     if not math.isfinite(wave.length):
         problems.append(("waves", NO_VALUE, "the wave has no finite length"))

@@ -61,6 +61,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, plane_kernel, prange
+from ..grid.staggered import spacing3
 
 #: Halo width the sweeps read: one upwind cell for CIP, two for the transverse cubic.
 HALO = 2
@@ -104,8 +105,9 @@ def _difference(vel, i, j, k, di, dj, dk, dx):
 
 @plane_kernel
 def _sweep_point(f_in, g_in, vel, f_out, g_out, i, j, k, a, ai, aj, ak, b, bi, bj, bk, c, ci, cj, ck,
-                 dt, dx, fmin, fmax):
-    """One point of the 1D CIP sweep along axis a (offsets ai, aj, ak) with transverse axes b, c."""
+                 dt, dx, hb, hc, fmin, fmax):
+    """One point of the 1D CIP sweep along axis a (offsets ai, aj, ak, spacing dx) with transverse axes
+    b, c (spacings hb, hc)."""
     u = vel[i, j, k]
     s = 1 if u >= 0.0 else -1
     si, sj, sk = -s * ai, -s * aj, -s * ak  # step to the upwind neighbour
@@ -116,61 +118,61 @@ def _sweep_point(f_in, g_in, vel, f_out, g_out, i, j, k, a, ai, aj, ak, b, bi, b
     gb = _upwind_cubic_shift(g_in, b, i, j, k, si, sj, sk, t)
     # Source of the split gradient equation: chain rule of f(x - u_a(x) dt) (M3).
     g_out[a, i, j, k] = ga * (1.0 - dt * _difference(vel, i, j, k, ai, aj, ak, dx))
-    g_out[b, i, j, k] = gb - dt * _difference(vel, i, j, k, bi, bj, bk, dx) * ga
+    g_out[b, i, j, k] = gb - dt * _difference(vel, i, j, k, bi, bj, bk, hb) * ga
     if ci == 0 and cj == 0 and ck == 0:
         # 2D: c is the unused z axis, whose gradient stays what it is (zero); skipping its
         # shift and difference saves a quarter of the sweep
         g_out[c, i, j, k] = g_in[c, i, j, k]
     else:
         gc = _upwind_cubic_shift(g_in, c, i, j, k, si, sj, sk, t)
-        g_out[c, i, j, k] = gc - dt * _difference(vel, i, j, k, ci, cj, ck, dx) * ga
+        g_out[c, i, j, k] = gc - dt * _difference(vel, i, j, k, ci, cj, ck, hc) * ga
     f_out[i, j, k] = min(max(fv, fmin), fmax)
 
 
 @cell_kernel
-def _central_point(f, g, i, j, k, sz, inv2dx):
-    """Write central differences of f at (i, j, k) into g (z difference is 0 when sz = 0)."""
-    g[0, i, j, k] = (f[i + 1, j, k] - f[i - 1, j, k]) * inv2dx
-    g[1, i, j, k] = (f[i, j + 1, k] - f[i, j - 1, k]) * inv2dx
-    g[2, i, j, k] = (f[i, j, k + sz] - f[i, j, k - sz]) * inv2dx
+def _central_point(f, g, i, j, k, sz, inv2x, inv2y, inv2z):
+    """Write central differences of f at (i, j, k) into g (z difference is 0 when sz = 0); inv2* = 1 / (2 h)."""
+    g[0, i, j, k] = (f[i + 1, j, k] - f[i - 1, j, k]) * inv2x
+    g[1, i, j, k] = (f[i, j + 1, k] - f[i, j - 1, k]) * inv2y
+    g[2, i, j, k] = (f[i, j, k + sz] - f[i, j, k - sz]) * inv2z
 
 
 @cell_kernel
-def _source_point(f_new, f_old, g, i, j, k, sz, inv2dx):
+def _source_point(f_new, f_old, g, i, j, k, sz, inv2x, inv2y, inv2z):
     """Add the central gradient of f_new - f_old at (i, j, k) to g."""
-    g[0, i, j, k] += (f_new[i + 1, j, k] - f_old[i + 1, j, k] - f_new[i - 1, j, k] + f_old[i - 1, j, k]) * inv2dx
-    g[1, i, j, k] += (f_new[i, j + 1, k] - f_old[i, j + 1, k] - f_new[i, j - 1, k] + f_old[i, j - 1, k]) * inv2dx
-    g[2, i, j, k] += (f_new[i, j, k + sz] - f_old[i, j, k + sz] - f_new[i, j, k - sz] + f_old[i, j, k - sz]) * inv2dx
+    g[0, i, j, k] += (f_new[i + 1, j, k] - f_old[i + 1, j, k] - f_new[i - 1, j, k] + f_old[i - 1, j, k]) * inv2x
+    g[1, i, j, k] += (f_new[i, j + 1, k] - f_old[i, j + 1, k] - f_new[i, j - 1, k] + f_old[i, j - 1, k]) * inv2y
+    g[2, i, j, k] += (f_new[i, j, k + sz] - f_old[i, j, k + sz] - f_new[i, j, k - sz] + f_old[i, j, k - sz]) * inv2z
 
 
 # ----------------------------------------------------------------------------- loop drivers
 @loop_driver
 def _sweep_kernel(f_in, g_in, vel, f_out, g_out, i0, i1, j0, j1, k0, k1, a, ai, aj, ak, b, bi, bj, bk,
-                  c, ci, cj, ck, dt, dx, fmin, fmax):
+                  c, ci, cj, ck, dt, dx, hb, hc, fmin, fmax):
     """1D CIP sweep along axis a over the storage box [i0, i1) x [j0, j1) x [k0, k1), reading *_in, writing *_out."""
     for i in prange(i0, i1):
         for j in range(j0, j1):
             for k in range(k0, k1):
                 _sweep_point(f_in, g_in, vel, f_out, g_out, i, j, k, a, ai, aj, ak, b, bi, bj, bk,
-                             c, ci, cj, ck, dt, dx, fmin, fmax)
+                             c, ci, cj, ck, dt, dx, hb, hc, fmin, fmax)
 
 
 @loop_driver
-def _central_kernel(f, g, i0, i1, j0, j1, k0, k1, sz, inv2dx):
+def _central_kernel(f, g, i0, i1, j0, j1, k0, k1, sz, inv2x, inv2y, inv2z):
     """Central-difference gradient of f into g over the storage box."""
     for i in prange(i0, i1):
         for j in range(j0, j1):
             for k in range(k0, k1):
-                _central_point(f, g, i, j, k, sz, inv2dx)
+                _central_point(f, g, i, j, k, sz, inv2x, inv2y, inv2z)
 
 
 @loop_driver
-def _source_kernel(f_new, f_old, g, i0, i1, j0, j1, k0, k1, sz, inv2dx):
+def _source_kernel(f_new, f_old, g, i0, i1, j0, j1, k0, k1, sz, inv2x, inv2y, inv2z):
     """Add the central gradient of f_new - f_old to g over the storage box."""
     for i in prange(i0, i1):
         for j in range(j0, j1):
             for k in range(k0, k1):
-                _source_point(f_new, f_old, g, i, j, k, sz, inv2dx)
+                _source_point(f_new, f_old, g, i, j, k, sz, inv2x, inv2y, inv2z)
 
 
 # ----------------------------------------------------------------------------- public wrappers
@@ -196,8 +198,12 @@ def _check(f, grad, *others):
 
 
 def cip_advect(f, grad, ua, va, wa, dt, dx, lo, hi, sz, clip_range=None, reverse=False) -> None:
-    """Advance f (own unit) and grad = grad f (unit/m) in place by one CIP step dt (s), velocities in m/s, dx in m (M3)."""
+    """Advance f (own unit) and grad = grad f (unit/m) in place by one CIP step dt (s), velocities in m/s (M3).
+
+    ``dx``: the cell size (m), one number or one per axis (x, y, z).
+    """
     _check(f, grad, ua, va, wa)
+    h = spacing3(dx)
     lo = tuple(int(v) for v in lo)
     hi = tuple(int(v) for v in hi)
     shape = f.shape
@@ -220,21 +226,26 @@ def cip_advect(f, grad, ua, va, wa, dt, dx, lo, hi, sz, clip_range=None, reverse
         b, c = [d for d in range(3) if d != a]
         off = [tuple(strides[d] if e == d else 0 for e in range(3)) for d in (a, b, c)]
         _sweep_kernel(source[0], source[1], velocities[a], target[0], target[1], *box,
-                      a, *off[0], b, *off[1], c, *off[2], float(dt), float(dx), fmin, fmax)
+                      a, *off[0], b, *off[1], c, *off[2], float(dt), h[a], h[b], h[c], fmin, fmax)
         source = target
 
 
 def cip_gradient_source(f_new, f_old, grad, dx, lo, hi, sz) -> None:
-    """Add the central gradient (unit/m, dx in m) of f_new - f_old to grad over [lo, hi): Yabe's non-advection update of g."""
+    """Add the central gradient (unit/m; dx in m, one or per axis) of f_new - f_old to grad over [lo, hi):
+    Yabe's non-advection update of g."""
     _check(f_new, grad, f_old)
-    _source_kernel(f_new, f_old, grad, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], int(bool(sz)), 0.5 / dx)
+    h = spacing3(dx)
+    _source_kernel(f_new, f_old, grad, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], int(bool(sz)),
+                   0.5 / h[0], 0.5 / h[1], 0.5 / h[2])
 
 
 def central_gradient(f, dx, lo, hi, sz) -> np.ndarray:
-    """Central-difference gradient (unit/m, dx in m) of f over [lo, hi), zero elsewhere: shape (3, *f.shape)."""
+    """Central-difference gradient (unit/m; dx in m, one or per axis) of f over [lo, hi), zero elsewhere:
+    shape (3, *f.shape)."""
     grad = np.zeros((3, *f.shape), dtype=FLOAT)
     _check(f, grad)
-    _central_kernel(f, grad, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], int(bool(sz)), 0.5 / dx)
+    h = spacing3(dx)
+    _central_kernel(f, grad, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], int(bool(sz)), 0.5 / h[0], 0.5 / h[1], 0.5 / h[2])
     return grad
 
 
@@ -263,7 +274,7 @@ class ClippedCIP:
         lo, hi = grid.bounds()
         interior = grid.interior()
         before = float(np.sum(phi[interior])) + boundary_inflow(grid, phi, faces, dt) if self.volume_correction else 0.0
-        cip_advect(phi, gradient, centres[0], centres[1], centres[2], dt, grid.dx, lo, hi, grid.sz,
+        cip_advect(phi, gradient, centres[0], centres[1], centres[2], dt, grid.spacing, lo, hi, grid.sz,
                    clip_range=(0.0, 1.0), reverse=reverse)
         if self.volume_correction:
             restore_liquid_volume(phi, interior, before)

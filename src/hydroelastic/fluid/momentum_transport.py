@@ -47,7 +47,7 @@ STENCIL = 2
 
 @loop_driver
 def _sweep(rho, mom, rho_out, mom_out, u, v, w, c, d, i0, i1, j0, j1, k0, k1, lam):
-    """One upwind sweep along axis d of the face-c density rho and momentum mom; lam = dt / dx (s/m)."""
+    """One upwind sweep along axis d of the face-c density rho and momentum mom; lam = dt / h_d (s/m)."""
     ci, cj, ck = int(c == 0), int(c == 1), int(c == 2)
     di, dj, dk = int(d == 0), int(d == 1), int(d == 2)
     vel = u if d == 0 else (v if d == 1 else w)
@@ -104,8 +104,8 @@ def transport(grid, rho_face: np.ndarray, velocity: list[np.ndarray], c: int, dt
     axes = tuple(range(dims))
     if reverse:
         axes = axes[::-1]
-    lam = float(dt) / float(grid.dx)
     for d in axes:
+        lam = float(dt) / float(grid.spacing[d])
         _sweep(rho, mom, rho_out, mom_out, velocity[0], velocity[1], velocity[2], c, d, *box, lam)
         rho, rho_out = rho_out, rho
         mom, mom_out = mom_out, mom
@@ -152,7 +152,7 @@ def consistent_velocity(grid, density: np.ndarray, start: list[np.ndarray], velo
     result there is the whole grid's, bit for bit.
     """
     count = 0
-    inv2dx = 0.5 / grid.dx
+    inv2 = [0.5 / h for h in grid.spacing]
     for c in range(grid.dimension):
         rho_f = face_density(grid, density, c)
         mask = np.zeros(rho_f.shape, dtype=bool)
@@ -173,7 +173,7 @@ def consistent_velocity(grid, density: np.ndarray, start: list[np.ndarray], velo
         f = velocity[c]
         sz = grid.sz
         grad = gradients[c]
-        grad[0, i, j, k] = (f[i + 1, j, k] - f[i - 1, j, k]) * inv2dx
-        grad[1, i, j, k] = (f[i, j + 1, k] - f[i, j - 1, k]) * inv2dx
-        grad[2, i, j, k] = (f[i, j, k + sz] - f[i, j, k - sz]) * inv2dx
+        grad[0, i, j, k] = (f[i + 1, j, k] - f[i - 1, j, k]) * inv2[0]
+        grad[1, i, j, k] = (f[i, j + 1, k] - f[i, j - 1, k]) * inv2[1]
+        grad[2, i, j, k] = (f[i, j, k + sz] - f[i, j, k - sz]) * inv2[2]
     return count

@@ -57,6 +57,7 @@ import math
 import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, prange
+from ..grid.staggered import spacing3
 
 #: Steepness of the tanh profile (Xiao et al. 2005 use 3.5: the jump spans about one cell).
 BETA = 3.5
@@ -129,11 +130,12 @@ def _youngs_difference(f, i, j, k, ai, aj, ak, bi, bj, bk, ci, cj, ck):
 
 
 @cell_kernel
-def _weight_point(f, wgt, cfull, i, j, k, sz, youngs):
+def _weight_point(f, wgt, cfull, i, j, k, sz, youngs, rx, ry, rz):
     """WLIC weights |n_a| / sum |n| from the normal of f, and c = [f >= 1/2], at (i, j, k).
 
     ``youngs``: the normal from Youngs' (1, 2, 1)-smoothed differences (3 x 3 (x 3) cells; in 2D the
-    z offsets are 0 and it is the 2D Youngs stencil), else central differences.
+    z offsets are 0 and it is the 2D Youngs stencil), else central differences. ``rx, ry, rz``:
+    each axis' difference times h_min / h_a, the gradient's components on box cells (1 on cubes).
     """
     if youngs:
         nx = abs(_youngs_difference(f, i, j, k, 1, 0, 0, 0, 1, 0, 0, 0, sz))
@@ -143,6 +145,7 @@ def _weight_point(f, wgt, cfull, i, j, k, sz, youngs):
         nx = abs(f[i + 1, j, k] - f[i - 1, j, k])
         ny = abs(f[i, j + 1, k] - f[i, j - 1, k])
         nz = abs(f[i, j, k + sz] - f[i, j, k - sz])
+    nx, ny, nz = nx * rx, ny * ry, nz * rz
     s = nx + ny + nz
     if s > 0.0:
         wgt[0, i, j, k] = nx / s
@@ -175,12 +178,12 @@ def _update_kernel(f_in, flux, cfull, vel, f_out, i0, i1, j0, j1, k0, k1, ai, aj
 
 
 @loop_driver
-def _weight_kernel(f, wgt, cfull, i0, i1, j0, j1, k0, k1, sz, youngs):
+def _weight_kernel(f, wgt, cfull, i0, i1, j0, j1, k0, k1, sz, youngs, rx, ry, rz):
     """WLIC weights and the Weymouth-Yue indicator over the storage box."""
     for i in prange(i0, i1):
         for j in range(j0, j1):
             for k in range(k0, k1):
-                _weight_point(f, wgt, cfull, i, j, k, sz, youngs)
+                _weight_point(f, wgt, cfull, i, j, k, sz, youngs, rx, ry, rz)
 
 
 # ----------------------------------------------------------------------------- public wrapper
@@ -203,8 +206,8 @@ def thinc_advect(f, u, v, w, dt, dx, lo, hi, sz, reverse=False, beta=BETA, eps=E
     """Advance the fraction f (in [0, 1], cell centres) in place by one step dt (s) in the face velocities (m/s).
 
     ``u, v, w`` are the x-, y- and z-face arrays of the staggered grid (``w`` unused in 2D);
-    dx in m; ``[lo, hi)`` the interior storage range of the cells; halos of f (width >= 3)
-    and of the velocities filled by the caller. CFL |U| dt / dx <= 1/2 per axis keeps f in
+    dx in m, one cell size or one per axis; ``[lo, hi)`` the interior storage range of the cells; halos
+    of f (width >= 3) and of the velocities filled by the caller. CFL |U| dt / dx <= 1/2 per axis keeps f in
     [0, 1] (asserted nowhere; the fluid step's CFL is 0.25). ``wlic=False``: plain split THINC
     (weights 1), kept for comparison.
     """
@@ -227,7 +230,10 @@ def thinc_advect(f, u, v, w, dt, dx, lo, hi, sz, reverse=False, beta=BETA, eps=E
     wbox = []
     for d in range(3):
         wbox += [1, shape[d] - 1] if strides[d] else [0, shape[d]]
-    _weight_kernel(f, wgt, cfull, *wbox, int(bool(sz)), normal == "youngs")
+    h = spacing3(dx)
+    # the normal's components are differences over 2 h_a: scaled by h_min / h_a (exactly 1 on cubes)
+    r = (1.0, 1.0, 1.0) if len(set(h[:3 if sz else 2])) == 1 else tuple(min(h) / v for v in h)
+    _weight_kernel(f, wgt, cfull, *wbox, int(bool(sz)), normal == "youngs", *r)
     if not wlic:  # plain split THINC: the tanh profile along every sweep
         wgt[...] = 1.0
     velocities = (u, v, w)
@@ -242,9 +248,9 @@ def thinc_advect(f, u, v, w, dt, dx, lo, hi, sz, reverse=False, beta=BETA, eps=E
         off = tuple(strides[d] if d == a else 0 for d in range(3))
         fbox = list(box)
         fbox[2 * a + 1] += 1  # the cells' high faces too
-        _flux_kernel(source, wgt, velocities[a], fluxes[a], *fbox, a, *off, float(dt), float(dx), float(beta),
+        _flux_kernel(source, wgt, velocities[a], fluxes[a], *fbox, a, *off, float(dt), h[a], float(beta),
                      float(eps))
-        _update_kernel(source, fluxes[a], cfull, velocities[a], target, *box, *off, float(dt), float(dx))
+        _update_kernel(source, fluxes[a], cfull, velocities[a], target, *box, *off, float(dt), h[a])
         source = target
 
 
@@ -266,6 +272,6 @@ class THINC:
         """
         from .cip import central_gradient
         lo, hi = grid.bounds()
-        thinc_advect(phi, faces[0], faces[1], faces[2], dt, grid.dx, lo, hi, grid.sz, reverse=reverse)
+        thinc_advect(phi, faces[0], faces[1], faces[2], dt, grid.spacing, lo, hi, grid.sz, reverse=reverse)
         fill_halos()
-        gradient[:] = central_gradient(phi, grid.dx, lo, hi, grid.sz)
+        gradient[:] = central_gradient(phi, grid.spacing, lo, hi, grid.sz)

@@ -12,13 +12,24 @@ import numpy as np
 from ..grid.staggered import FACES, StaggeredGrid
 
 
-def max_face_speed(grid: StaggeredGrid, velocity) -> float:
-    """Largest face-velocity component magnitude (m/s) in the interior."""
-    return max(float(np.max(np.abs(velocity[c][grid.interior(FACES[c])]))) for c in range(grid.dimension))
+def _scale(grid: StaggeredGrid, c: int, courant: bool) -> float:
+    """h_min / h_c for a Courant speed (exactly 1 on cubic cells), else 1."""
+    return grid.min_spacing / grid.spacing[c] if courant else 1.0
 
 
-def dense_face_speed(grid: StaggeredGrid, velocity, phi_gas: np.ndarray) -> float:
-    """Largest face-velocity magnitude (m/s) on interior faces next to a cell at least half liquid or solid."""
+def max_face_speed(grid: StaggeredGrid, velocity, courant: bool = False) -> float:
+    """Largest face-velocity component magnitude (m/s) in the interior.
+
+    ``courant``: each component times h_min / h_c, the speed whose CFL number on the smallest cell
+    side is the component's own on its axis (the same number on cubic cells).
+    """
+    return max(float(np.max(np.abs(velocity[c][grid.interior(FACES[c])]))) * _scale(grid, c, courant)
+               for c in range(grid.dimension))
+
+
+def dense_face_speed(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, courant: bool = False) -> float:
+    """Largest face-velocity magnitude (m/s) on interior faces next to a cell at least half liquid or solid
+    (``courant``: as :func:`max_face_speed`)."""
     dense = phi_gas <= 0.5
     best = 0.0
     for c in range(grid.dimension):
@@ -27,7 +38,7 @@ def dense_face_speed(grid: StaggeredGrid, velocity, phi_gas: np.ndarray) -> floa
         low[c] = slice(sl[c].start - 1, sl[c].stop - 1)  # face i lies between cells i - 1 and i
         mask = dense[tuple(low)] | dense[sl]
         if mask.any():
-            best = max(best, float(np.max(np.abs(velocity[c][sl][mask]))))
+            best = max(best, float(np.max(np.abs(velocity[c][sl][mask]))) * _scale(grid, c, courant))
     return best
 
 
@@ -44,24 +55,30 @@ def step_limits(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: n
     ``viscosity`` (Pa s) with the eddy viscosity in it, ``density`` (kg/m^3), ``gravity`` (m/s^2). The
     advective limit is ``cfl`` dx / u on the faces next to a cell at least half liquid or solid and
     ``gas_cfl`` (None: ``cfl``) dx / u on every face; with one number for both, the second binds only
-    where the fastest face is in pure gas.
+    where the fastest face is in pure gas. On box cells each component's CFL number is taken on its
+    own axis' spacing, the viscous limit is 0.8 / (2 nu sum_a 1 / h_a^2) and the gravity wave's
+    length the smallest side.
     """
     limits = dict.fromkeys(LIMITS, np.inf)
     limits["max_dt"] = max_dt
-    umax = max_face_speed(grid, velocity)
-    udense = dense_face_speed(grid, velocity, phi_gas)
+    h = grid.min_spacing
+    umax = max_face_speed(grid, velocity, courant=True)
+    udense = dense_face_speed(grid, velocity, phi_gas, courant=True)
     if udense > 0:
-        limits["liquid_cfl"] = cfl * grid.dx / udense
+        limits["liquid_cfl"] = cfl * h / udense
     if umax > 0 and umax > udense or (gas_cfl is not None and gas_cfl != cfl and umax > 0):
-        limits["gas_cfl"] = (cfl if gas_cfl is None else gas_cfl) * grid.dx / umax
+        limits["gas_cfl"] = (cfl if gas_cfl is None else gas_cfl) * h / umax
     sl = grid.interior()
     nu = float(np.max(viscosity[sl] / density[sl]))
     if nu > 0:
         # explicit diffusion is stable for dt <= dx^2 / (2 d nu); keep a margin
-        limits["viscous"] = 0.8 * grid.dx * grid.dx / (2 * grid.dimension * nu)
+        if grid.isotropic:
+            limits["viscous"] = 0.8 * h * h / (2 * grid.dimension * nu)
+        else:
+            limits["viscous"] = 0.8 / (2 * nu * sum(1.0 / (s * s) for s in grid.spacing[:grid.dimension]))
     gmag = float(np.linalg.norm(gravity))
     if gmag > 0:
-        limits["gravity_wave"] = cfl * np.sqrt(grid.dx / gmag)
+        limits["gravity_wave"] = cfl * np.sqrt(h / gmag)
     return limits
 
 

@@ -34,7 +34,7 @@ def boundary_inflow(grid, phi: np.ndarray, faces, dt: float) -> float:
     """Liquid (in cells: sum of phi) the flow brings into the domain over dt (s) through its faces.
 
     At each boundary face the upwind liquid fraction (the halo cell's where the flow enters, the
-    interior cell's where it leaves) times the inward normal velocity (m/s) times dt / dx. ``phi``
+    interior cell's where it leaves) times the inward normal velocity (m/s) times dt / h_c (h_c the cell size along the face's normal). ``phi``
     with its halos filled; ``faces`` the face velocities (m/s, with halos).
     """
     cells = grid.interior()
@@ -49,8 +49,11 @@ def boundary_inflow(grid, phi: np.ndarray, faces, dt: float) -> float:
             inner, outer = list(cells), list(cells)
             inner[c], outer[c] = (face, face - 1) if low else (face - 1, face)
             upwind = np.where(inward > 0.0, phi[tuple(outer)], phi[tuple(inner)])
-            total += float(np.sum(upwind * inward))
-    return total * dt / grid.dx
+            if grid.isotropic:
+                total += float(np.sum(upwind * inward))
+            else:  # a face of axis c moves dt / h_c of its cell's volume per unit speed
+                total += float(np.sum(upwind * inward)) / grid.spacing[c] * grid.min_spacing
+    return total * dt / grid.min_spacing
 
 
 def restore_liquid_volume(phi: np.ndarray, interior: tuple, target: float) -> float:

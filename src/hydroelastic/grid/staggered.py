@@ -19,6 +19,16 @@ CENTRE, XFACE, YFACE, ZFACE = "centre", "x-face", "y-face", "z-face"
 FACES = (XFACE, YFACE, ZFACE)
 
 
+def spacing3(dx) -> tuple[float, float, float]:
+    """Cell sizes (m) along x, y, z from one size (cubic cells) or one per axis (a grid's ``spacing``)."""
+    h = np.atleast_1d(np.asarray(dx, dtype=float))
+    if h.size == 1:
+        return (float(h[0]),) * 3
+    if h.size != 3:
+        raise ValueError(f"cell sizes need one value or three, got {h.size}")
+    return tuple(float(v) for v in h)
+
+
 class AnisotropicGridError(ValueError):
     """A code path that takes one cell size was handed a grid whose cells differ in size per axis."""
 
@@ -28,8 +38,9 @@ class StaggeredGrid:
     """A Cartesian MAC grid of ``cells`` box cells of sides ``spacing`` (m per axis) from ``origin`` (m).
 
     ``dx`` given to the constructor is one number (cubic cells) or one value per axis (cells
-    longer than they are tall: a flume's 4:1 cells). The z spacing of a 2D grid is its x spacing
-    (the unit depth of docs/grid.md); nothing differences along z there (stride 0).
+    longer than they are tall: a flume's 4:1 cells; a 2D grid takes two, or three as ``spacing`` gives
+    them). The z spacing of a 2D grid is its x spacing (the unit depth of docs/grid.md); nothing
+    differences along z there (stride 0).
     """
 
     cells: tuple[int, int, int]
@@ -47,9 +58,9 @@ class StaggeredGrid:
         h = tuple(float(v) for v in np.atleast_1d(np.asarray(dx, dtype=float)))
         if len(h) == 1:
             h = h * 3
-        elif len(h) == dimension:
-            h = h + (h[0],) * (3 - len(h))
-        else:
+        elif len(h) == 2 and dimension == 2:
+            h = h + (h[0],)
+        elif len(h) != 3:
             raise ValueError(f"dx needs one value or one per axis ({dimension}), got {len(h)}")
         if min(cells) < 1 or min(h) <= 0 or not all(np.isfinite(h)):
             raise ValueError("grid needs at least one cell per axis and dx > 0")

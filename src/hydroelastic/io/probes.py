@@ -27,7 +27,7 @@ def sample(grid: StaggeredGrid, array: np.ndarray, location: str, point) -> floa
             wts.append(0.0)
             continue
         x = xs[a]
-        s = (point[a] - x[0]) / grid.dx
+        s = (point[a] - x[0]) / grid.spacing[a]
         i = int(np.clip(np.floor(s), 0, len(x) - 2))
         idx.append((i, i + 1))
         wts.append(float(np.clip(s - i, 0.0, 1.0)))
@@ -64,11 +64,11 @@ def surface_elevation(grid: StaggeredGrid, phi: np.ndarray, point) -> float:
     below the surface.
     """
     vertical = grid.dimension - 1
-    columns = phi[grid.interior()].sum(axis=vertical) * grid.dx
+    columns = phi[grid.interior()].sum(axis=vertical) * grid.spacing[vertical]
     columns = columns if grid.dimension == 3 else columns[:, 0]  # (x, y) in 3D, (x,) in 2D
     weights = []
     for a in range(vertical):
-        s = (point[a] - grid.origin[a]) / grid.dx - 0.5
+        s = (point[a] - grid.origin[a]) / grid.spacing[a] - 0.5
         i = int(np.clip(np.floor(s), 0, max(grid.cells[a] - 2, 0)))
         f = float(np.clip(s - i, 0.0, 1.0)) if grid.cells[a] > 1 else 0.0
         weights.append(((i, 1.0 - f), (min(i + 1, grid.cells[a] - 1), f)))
@@ -91,7 +91,7 @@ class Probe:
         """The probe's current value in the unit of :data:`UNITS` for its quantity."""
         g = model.grid
         q = self.quantity
-        pt = None if self.point is None else tuple(self.point) + (g.origin[2] + 0.5 * g.dx,) * (3 - len(self.point))
+        pt = None if self.point is None else tuple(self.point) + (g.origin[2] + 0.5 * g.spacing[2],) * (3 - len(self.point))
         if q in ("pressure", "phi_liquid", "density"):
             arr = {"pressure": model.pressure, "phi_liquid": model.phi_liquid, "density": model.density}[q]
             return sample(g, arr, CENTRE, pt)

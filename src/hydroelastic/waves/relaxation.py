@@ -117,7 +117,7 @@ class WaveZones:
 
     def _wet_fraction(self, eta: np.ndarray, centre_heights: np.ndarray) -> np.ndarray:
         """:func:`wet_fraction` below the surface z0 + eta of each column: shape (len(eta), len(heights))."""
-        return wet_fraction(self.z0 + eta[:, None], centre_heights[None, :], self.grid.dx)
+        return wet_fraction(self.z0 + eta[:, None], centre_heights[None, :], self.grid.spacing[self.grid.dimension - 1])
 
     def target_phi(self, zone: Zone, x: np.ndarray, t: float) -> np.ndarray:
         """Target liquid fraction (1) of the cells at x (m) over the interior heights: shape (len(x), nz)."""
@@ -199,4 +199,4 @@ class WaveZones:
                 continue
             lo, hi = g.bounds()
             lo, hi = (sl.start,) + tuple(lo[1:]), (sl.stop,) + tuple(hi[1:])
-            gradient[:, sl] = central_gradient(phi, g.dx, lo, hi, g.sz)[:, sl]
+            gradient[:, sl] = central_gradient(phi, g.spacing, lo, hi, g.sz)[:, sl]

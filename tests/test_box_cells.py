@@ -1,0 +1,174 @@
+"""Cells longer than they are tall (issue 24): the grid, the case file's per-axis grid.dx, CIP, THINC and
+the time step on box cells.
+
+Each operator is checked against what it must give on any cell shape: an exact translation, a
+convergence order, an exact weight, each limit's own formula. The viscous stress and the eddy
+viscosity on box cells are in tests/test_viscosity.py, the pressure solve in tests/test_poisson.py.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hydroelastic.config.loader import CaseError, load_case
+from hydroelastic.fluid import thinc
+from hydroelastic.fluid.cip import central_gradient, cip_advect
+from hydroelastic.fluid.time_step import step_limits
+from hydroelastic.grid.staggered import CENTRE, FACES, AnisotropicGridError, StaggeredGrid
+
+
+# --------------------------------------------------------------------------------------- the grid
+def test_a_grid_of_box_cells_knows_its_sides():
+    g = StaggeredGrid((10, 20), (0.04, 0.01), origin=(1.0, -0.5))
+    assert g.spacing == (0.04, 0.01, 0.04) and not g.isotropic
+    assert g.min_spacing == 0.01 and g.max_spacing == 0.04
+    assert g.lengths[:2] == pytest.approx((0.4, 0.2))
+    assert g.cell_volume == pytest.approx(4e-4)
+    x, y, _ = g.coordinates(CENTRE)
+    assert x[g.halo[0]] == pytest.approx(1.02) and y[g.halo[1]] == pytest.approx(-0.495)
+    xf, yf, _ = g.coordinates(FACES[1])
+    assert yf[g.halo[1] + 20] == pytest.approx(-0.3)  # the top face
+    assert g.cell_index((1.39, -0.305)) == (g.halo[0] + 9, g.halo[1] + 19, 0)
+    with pytest.raises(AnisotropicGridError, match="cubic cells"):
+        g.dx  # a path that takes one cell size must not run on these cells silently
+
+
+def test_a_grid_of_cubes_is_the_grid_it_always_was():
+    for h in (0.1, (0.1, 0.1, 0.1), [0.1, 0.1, 0.1]):
+        g = StaggeredGrid((4, 3, 2), h, dimension=3)
+        assert g.isotropic and g.dx == 0.1 and g.spacing == (0.1, 0.1, 0.1)
+        assert g.cell_volume == 0.1 ** 3  # as before, bit for bit
+    with pytest.raises(ValueError, match="one per axis"):
+        StaggeredGrid((4, 3, 2), (0.1, 0.1), dimension=3)
+
+
+# --------------------------------------------------------------------------------------- the case file
+FLUME = ["domain.upper=[2.0, 0.5]", "grid.dx=[0.04, 0.01]", "time.end=0.01", "output.figures=false",
+         "regions.0.upper=[0.5, 0.25]", "references=[]"]
+
+
+def _problems(overrides) -> str:
+    with pytest.raises(CaseError) as err:
+        load_case("dam-break", overrides)
+    return str(err.value)
+
+
+def test_grid_dx_per_axis_gives_box_cells():
+    case = load_case("dam-break", FLUME)
+    assert case.cells == (50, 50, 1) and case.spacing == [0.04, 0.01]
+
+
+def test_bad_per_axis_cell_sizes_are_refused_in_one_line_naming_the_key():
+    text = _problems(FLUME + ["grid.dx=[0.04, 0.01, 0.01]"])
+    assert "grid.dx" in text and "one per axis" in text and len(text.splitlines()) == 1
+    text = _problems(FLUME + ["grid.dx=[0.1, 0.01]"])
+    assert "aspect ratio" in text and "10:1" in text
+    text = _problems(FLUME + ["grid.dx=[0.03, 0.01]"])
+    assert "x length 2 m is not a whole number" in text and "try x size" in text
+    text = _problems(FLUME + ["numerics.free_surface_particles=true"])
+    assert "numerics.free_surface_particles" in text and "cubic" in text
+
+
+def test_bodies_are_refused_on_box_cells_until_their_coupling_takes_them():
+    with pytest.raises(CaseError, match="bodies take cubic cells only"):
+        load_case("cylinder-entry", ["grid.dx=[0.005, 0.0025]"])
+
+
+# --------------------------------------------------------------------------------------- CIP
+def _blob_error(n: int, aspect: int) -> float:
+    """Max error of a Gaussian blob (radius 0.08 m) carried by CIP at (1, 0.5) m/s for 0.3 s on cells
+    ``aspect``:1, n along x over the unit square; exact gradients to start, zeros in the halos."""
+    g = StaggeredGrid((n, aspect * n), (1.0 / n, 1.0 / (aspect * n)))
+    x, y, _ = np.meshgrid(*g.coordinates(CENTRE), indexing="ij")
+
+    def blob(x, y):
+        return np.exp(-((x - 0.3) ** 2 + (y - 0.3) ** 2) / 0.08 ** 2)
+
+    f = np.ascontiguousarray(blob(x, y))
+    grad = np.zeros((3, *f.shape))
+    grad[0], grad[1] = -2 * (x - 0.3) / 0.08 ** 2 * f, -2 * (y - 0.3) / 0.08 ** 2 * f
+    u, v, w = np.full(f.shape, 1.0), np.full(f.shape, 0.5), np.zeros(f.shape)
+    end = 0.3
+    steps = int(np.ceil(end / (0.25 * g.min_spacing)))
+    lo, hi = g.bounds()
+    for s in range(steps):
+        cip_advect(f, grad, u, v, w, end / steps, g.spacing, lo, hi, g.sz, reverse=bool(s % 2))
+    sl = g.interior()
+    return float(np.max(np.abs(f[sl] - blob(x - end, y - 0.5 * end)[sl])))
+
+
+@pytest.mark.parametrize("aspect", [2, 4])
+def test_cip_on_box_cells_converges_as_on_cubes(aspect):
+    """CIP is third order in space for a smooth profile: from 50 to 100 cells along x the error falls by
+    2^2.8 or more (measured 2^2.9 on cubes and at 2:1 and 4:1); at 100 cells it is within 1.25 times the
+    cubic grid's (measured 0.83 and 0.89 times). Exchanging an axis' spacing for another's breaks both."""
+    coarse, fine = _blob_error(50, aspect), _blob_error(100, aspect)
+    assert np.log2(coarse / fine) > 2.8
+    assert fine < 1.25 * _blob_error(100, 1)
+
+
+def test_cip_on_box_cells_translates_along_one_axis_as_on_that_axis_cubes():
+    """A profile in x alone carried along x sees only the x spacing: 0.02 x 0.01 m cells give the
+    cubic 0.02 m grid's values to round-off."""
+    out = []
+    for h, ny in (((0.02, 0.01), 20), (0.02, 10)):
+        g = StaggeredGrid((50, ny), h)
+        x = np.meshgrid(*g.coordinates(CENTRE), indexing="ij")[0]
+        f = np.ascontiguousarray(np.exp(-((x - 0.3) / 0.05) ** 2))
+        grad = central_gradient(f, g.spacing, *g.bounds(), g.sz)
+        u, v, w = np.full(f.shape, 0.7), np.zeros(f.shape), np.zeros(f.shape)
+        for _ in range(40):
+            cip_advect(f, grad, u, v, w, 0.005, g.spacing, *g.bounds(), g.sz)
+        out.append(f[g.interior()][:, 0, 0])
+    np.testing.assert_allclose(out[0], out[1], rtol=0, atol=1e-14)
+
+
+# --------------------------------------------------------------------------------------- THINC
+def test_thinc_weights_follow_the_physical_normal_on_box_cells():
+    """WLIC weights |n_a| / sum |n| from the gradient in metres: for phi = a x + b y the weights are
+    a / (a + b) and b / (a + b) on 4:1 cells as on cubes (the raw differences would give 4a : b)."""
+    a, b = 0.7, 1.3
+    for h in ((0.04, 0.01), 0.01):
+        g = StaggeredGrid((8, 8), h)
+        x, y, _ = np.meshgrid(*g.coordinates(CENTRE), indexing="ij")
+        f = np.ascontiguousarray(a * x + b * y)
+        wgt, cfull = np.zeros((3, *f.shape)), np.zeros(f.shape)
+        box = [1, f.shape[0] - 1, 1, f.shape[1] - 1, 0, 1]
+        r = (1.0, 1.0, 1.0) if g.isotropic else tuple(g.min_spacing / s for s in g.spacing)
+        thinc._weight_kernel(f, wgt, cfull, *box, 0, False, *r)
+        sl = g.interior()
+        np.testing.assert_allclose(wgt[0][sl], a / (a + b), rtol=1e-12)
+        np.testing.assert_allclose(wgt[1][sl], b / (a + b), rtol=1e-12)
+
+
+def test_thinc_on_box_cells_keeps_the_liquid_volume_and_bounds():
+    """A disc carried diagonally by THINC on 4:1 cells: the sum of phi kept (the fluxes are conservative
+    and the disc stays away from the boundaries; what each sweep's clip to [0, 1] takes is 1.5e-10 of
+    it here, 2e-16 on cubes: a bound of 1e-8), phi within [0, 1] (CFL 0.25 <= 1/2)."""
+    g = StaggeredGrid((32, 128), (1.0 / 32, 1.0 / 128))
+    x, y, _ = np.meshgrid(*g.coordinates(CENTRE), indexing="ij")
+    phi = np.ascontiguousarray(np.clip(0.5 + (0.15 - np.hypot(x - 0.35, y - 0.35)) / g.min_spacing, 0, 1))
+    faces = [np.full(g.shape(FACES[0]), 1.0), np.full(g.shape(FACES[1]), 0.5), np.zeros(g.shape(FACES[2]))]
+    before = phi[g.interior()].sum()
+    dt = 0.25 * g.min_spacing / 0.5  # the y Courant number 0.25, x 0.0625
+    for s in range(40):
+        thinc.thinc_advect(phi, *faces, dt, g.spacing, *g.bounds(), g.sz, reverse=bool(s % 2))
+    assert phi[g.interior()].sum() == pytest.approx(before, rel=1e-8)
+    assert phi.min() >= 0.0 and phi.max() <= 1.0
+
+
+# --------------------------------------------------------------------------------------- the time step
+def test_the_cfl_limit_takes_each_component_on_its_own_axis():
+    """cfl h_a / |u_a| for the component that binds; the viscous limit 0.8 / (2 nu sum 1 / h_a^2)."""
+    g = StaggeredGrid((10, 10), (0.04, 0.01))
+    vel = [g.zeros(f) for f in FACES]
+    phi_gas = np.zeros(g.shape(CENTRE))  # all liquid
+    nu, rho = 1e-6, np.full(g.shape(CENTRE), 1000.0)
+    mu = rho * nu
+    vel[0][:] = 2.0
+    limits = step_limits(g, vel, phi_gas, mu, rho, (0.0, 0.0), 0.5, 1.0)
+    assert limits["liquid_cfl"] == pytest.approx(0.5 * 0.04 / 2.0)
+    vel[1][:] = 1.0  # 1 m/s across 0.01 m cells binds now
+    limits = step_limits(g, vel, phi_gas, mu, rho, (0.0, 0.0), 0.5, 1.0)
+    assert limits["liquid_cfl"] == pytest.approx(0.5 * 0.01 / 1.0)
+    assert limits["viscous"] == pytest.approx(0.8 / (2 * nu * (1 / 0.04 ** 2 + 1 / 0.01 ** 2)))
