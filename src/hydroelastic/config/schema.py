@@ -32,7 +32,6 @@ MIN_CELLS = 2  # cells along each axis at least (line probes and gradients need 
 MAX_DENSITY_RATIO = 1e5  # largest density ratio between phases (bodies included) a case may ask for
 MAX_CELLS_LIMIT = 1_000_000_000  # grid.max_cells may be raised up to this, never further
 MAX_ASPECT_RATIO = 8.0  # longest over shortest cell side: the pressure solver's iteration bound is tested to 8:1
-PositiveFloat = Annotated[float, Field(gt=0)]
 
 
 class DomainSpec(SpecModel):
@@ -82,10 +81,22 @@ class DomainSpec(SpecModel):
 class GridSpec(SpecModel):
     """The uniform Cartesian staggered grid."""
 
-    dx: PositiveFloat | list[PositiveFloat] = spec_field(
+    dx: float | list[float] = spec_field(
         unit="m", doc="cell size: one number for cubic cells, or one per axis for box cells (e.g. [0.04, 0.01], a "
-                      f"flume's 4:1 cells; aspect ratio at most {MAX_ASPECT_RATIO:g}); each domain length / its "
+                      f"flume's 4:1 cells; aspect ratio at most {MAX_ASPECT_RATIO:g}); each > 0; each domain length / its "
                       f"cell size must be whole, with at least {MIN_CELLS} cells along each axis")
+    @field_validator("dx", mode="before")
+    @classmethod
+    def _sizes(cls, value: Any) -> Any:
+        """A number or a list of numbers, every one > 0: one message, whichever form was given."""
+        sizes = value if isinstance(value, list) else [value]
+        if not sizes or not all(isinstance(h, (int, float)) and not isinstance(h, bool) for h in sizes):
+            shown = NO_VALUE if isinstance(value, dict) else value  # a table prints as its key alone
+            raise CaseProblems([("", shown, "must be a number (m), or one per axis as a list of numbers")])
+        if not all(h > 0 for h in sizes):
+            raise CaseProblems([("", value, "must be greater than 0 (m)")])
+        return [float(h) for h in value] if isinstance(value, list) else float(value)
+
     def spacing(self, dimension: int) -> list[float]:
         """The cell size along each of ``dimension`` axes (m) (a list of the wrong length, which the case
         refuses, reads as its smallest size on every axis so that the other checks can still run)."""
