@@ -405,3 +405,30 @@ def test_compiled_halo_fill_matches_the_numpy_reference_bit_for_bit(axis, on_axi
             _fill_axis_numpy(b, axis, g, n, on_axis, (m0, m1), (0.3, -1.7))
             assert np.array_equal(a, b), (m0, m1)
             assert not np.array_equal(a, before)  # the halo was written
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_halos_wider_than_the_axis_are_filled_from_the_interior_alone(periodic):
+    """Two cells across (fewer than the halo is wide, as in a 3D wave tank's narrow strip): the third halo
+    layer's mirror lies in the other side's halo. The fill must take it from there once that is filled,
+    so no value left in a halo before the fill survives it. Along y the storage holds, for cells (a, b),
+    b b a | a b | b a a (even) or b a b | a b | a b a (periodic)."""
+    grid = StaggeredGrid((5, 2, 4), 0.1, dimension=3)
+    bcs = _bcs_on_axis(3, 1, Periodic(), Periodic()) if periodic else _bcs_on_axis(3, 1, Wall(), Wall())
+    stale = np.random.default_rng(3)
+    inside = np.zeros(grid.shape(), bool)
+    inside[grid.interior()] = True
+    results = []
+    for _ in range(2):
+        phi = np.where(inside, np.random.default_rng(7).uniform(size=grid.shape()), 0.0)
+        grad = np.where(inside, 1.0, 0.0) * np.ones((3, 1, 1, 1))
+        phi[~inside] = stale.uniform(size=np.count_nonzero(~inside))  # different stale values each time
+        grad[:, ~inside] = stale.uniform(size=(3, np.count_nonzero(~inside)))
+        fill_scalar_halos(grid, bcs, phi, grad)
+        results.append((phi, grad))
+    np.testing.assert_array_equal(results[0][0], results[1][0])
+    np.testing.assert_array_equal(results[0][1], results[1][1])
+    column = results[0][0][G + 1, :, G + 1]
+    a, b = column[G], column[G + 1]
+    want = [b, a, b, a, b, a, b, a] if periodic else [b, b, a, a, b, b, a, a]
+    np.testing.assert_array_equal(column, want)

@@ -133,9 +133,9 @@ def _fill_axis_3d(a, axis, g, n, on_axis, mode0, mode1, val0, val1):
         first, last = g, g + n
         if mode1 == 3:
             _set_plane(a, axis, last, first, False, 0.0)
-        for side in range(2):
-            mode, val = (mode0, val0) if side == 0 else (mode1, val1)
-            for m in range(1, g + 1):
+        for m in range(1, g + 1):
+            for side in range(2):
+                mode, val = (mode0, val0) if side == 0 else (mode1, val1)
                 if side == 0:
                     dst, src, wrap, b = first - m, first + m, last - m, first
                 else:
@@ -143,9 +143,9 @@ def _fill_axis_3d(a, axis, g, n, on_axis, mode0, mode1, val0, val1):
                 _halo_value(a, axis, mode, val, dst, src, wrap, b)
     else:
         first, last = g, g + n - 1
-        for side in range(2):
-            mode, val = (mode0, val0) if side == 0 else (mode1, val1)
-            for m in range(g):
+        for m in range(g):
+            for side in range(2):
+                mode, val = (mode0, val0) if side == 0 else (mode1, val1)
                 if side == 0:
                     dst, src, wrap, b = first - 1 - m, first + m, last - m, first
                 else:
@@ -172,6 +172,10 @@ def _fill_axis(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, modes, v
     ``on_axis``: the array lives on faces normal to ``axis`` (boundary at a point index),
     otherwise at centres along it (boundary half-way between two points).
     For odd mode, ``values[side]`` is the boundary value the reflection is about.
+    The layers are filled from the boundary outwards, both sides at each depth: on an axis of fewer
+    points than the halo is wide, a layer's mirror or periodic source lies in a halo layer nearer
+    the boundary, which is then already filled (with the sides one after the other, the low side
+    read the high side's stale values).
     """
     if g == 0:
         return
@@ -193,9 +197,9 @@ def _fill_axis_numpy(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, mo
         if modes[1] == "periodic":
             # faces g and g + n are one face: the far copy is a halo value, refreshed with the rest
             a[_ax(nd, axis, last)] = a[_ax(nd, axis, first)]
-        for side in range(2):
-            mode, val = modes[side], values[side]
-            for m in range(1, g + 1):
+        for m in range(1, g + 1):
+            for side in range(2):
+                mode, val = modes[side], values[side]
                 if side == 0:
                     dst, src, wrap = first - m, first + m, last - m
                     b = first
@@ -212,9 +216,9 @@ def _fill_axis_numpy(a: np.ndarray, axis: int, g: int, n: int, on_axis: bool, mo
                     a[_ax(nd, axis, dst)] = a[_ax(nd, axis, b)]
     else:
         first, last = g, g + n - 1  # first and last interior points
-        for side in range(2):
-            mode, val = modes[side], values[side]
-            for m in range(g):
+        for m in range(g):
+            for side in range(2):
+                mode, val = modes[side], values[side]
                 if side == 0:
                     dst, src, wrap, b = first - 1 - m, first + m, last - m, first
                 else:
