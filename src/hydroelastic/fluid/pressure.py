@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..grid.boundary import BoundaryConditions, Outflow
-from ..grid.staggered import FACES, StaggeredGrid
+from ..grid.staggered import StaggeredGrid
 from ..operators.staggered_ops import divergence_faces_to_centres
 
 
@@ -75,14 +75,17 @@ def _ghosted(grid: StaggeredGrid, bc_kinds, p: np.ndarray, p_ref: float) -> np.n
 
 
 def _subtract_gradient(grid: StaggeredGrid, bcs: BoundaryConditions, vel, betas, q, dt) -> None:
-    """u -= dt beta grad q on the faces the momentum equation owns (q: interior pressure with ghosts)."""
+    """u -= dt beta grad q on the faces the momentum equation owns (q: interior pressure with ghosts).
+
+    The gradient on the faces normal to axis a is the difference of the two cells over spacing[a].
+    """
     g = grid.halo
     for a in range(grid.dimension):
         sl_hi = tuple(slice(1, None) if d == a else (slice(1, -1) if d < grid.dimension else slice(None))
                       for d in range(3))
         sl_lo = tuple(slice(None, -1) if d == a else (slice(1, -1) if d < grid.dimension else slice(None))
                       for d in range(3))
-        grad = (q[sl_hi] - q[sl_lo]) / grid.dx  # all faces 0..n of axis a
+        grad = (q[sl_hi] - q[sl_lo]) / grid.spacing[a]  # all faces 0..n of axis a
         f_lo, f_hi = bcs.normal_face_range(grid, a)
         arr = vel[a]
         sel = [slice(g[d], g[d] + grid.cells[d]) for d in range(3)]
@@ -157,7 +160,7 @@ def _project_once(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt,
     lo, hi = grid.bounds()
     interior = grid.interior()
     u, v, w = vel
-    div = divergence_faces_to_centres(u, v, w, grid.dx, lo, hi, grid.sz)
+    div = divergence_faces_to_centres(u, v, w, grid.spacing, lo, hi, grid.sz)
     bc_kinds = bcs.pressure_bc(grid.dimension)
     p_ref = 0.0 if increment else reference_pressure(bcs)
     p_old = np.zeros(grid.cells) if increment else p[interior] - p_ref
@@ -166,7 +169,7 @@ def _project_once(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt,
         kappa = np.ascontiguousarray(kappa[interior])
         b = b + kappa * p_old
     betas = face_coefficients(grid, rho)
-    info = solver.solve(betas[0], betas[1], betas[2], np.ascontiguousarray(b), grid.dx, bc_kinds,
+    info = solver.solve(betas[0], betas[1], betas[2], np.ascontiguousarray(b), grid.spacing, bc_kinds,
                         kappa=kappa, x0=np.ascontiguousarray(p_old), rtol=rtol, maxiter=maxiter)
     singular = kappa is None and not any("dirichlet" in sides for sides in bc_kinds)
     if singular and gauge_weight is not None:
@@ -180,7 +183,7 @@ def _project_once(grid: StaggeredGrid, bcs: BoundaryConditions, vel, rho, p, dt,
         p[interior] = info.p + p_ref
     # u = u* - dt beta grad p on the faces the momentum equation owns (walls and inflow keep theirs)
     _subtract_gradient(grid, bcs, vel, betas, q, dt)
-    div = divergence_faces_to_centres(u, v, w, grid.dx, lo, hi, grid.sz, out=div)
+    div = divergence_faces_to_centres(u, v, w, grid.spacing, lo, hi, grid.sz, out=div)
     return ProjectionInfo(iterations=info.iterations, residual=info.residual, converged=info.converged,
                           seconds=info.setup_seconds + info.solve_seconds,
                           max_divergence=float(np.max(np.abs(div[interior]))))

@@ -17,6 +17,12 @@ def _divergence_cell(u, v, w, i, j, k, sz, inv_dx):
             + (w[i, j, k + sz] - w[i, j, k]) * sz) * inv_dx
 
 
+@plane_kernel
+def _divergence_cell_box(u, v, w, i, j, k, sz, inv_hx, inv_hy, inv_hz):
+    return ((u[i + 1, j, k] - u[i, j, k]) * inv_hx + (v[i, j + 1, k] - v[i, j, k]) * inv_hy
+            + (w[i, j, k + sz] - w[i, j, k]) * sz * inv_hz)
+
+
 @loop_driver
 def _divergence(u, v, w, out, lo0, lo1, lo2, hi0, hi1, hi2, sz, inv_dx):
     for i in prange(lo0, hi0):
@@ -25,11 +31,32 @@ def _divergence(u, v, w, out, lo0, lo1, lo2, hi0, hi1, hi2, sz, inv_dx):
                 out[i, j, k] = _divergence_cell(u, v, w, i, j, k, sz, inv_dx)
 
 
+@loop_driver
+def _divergence_box(u, v, w, out, lo0, lo1, lo2, hi0, hi1, hi2, sz, inv_hx, inv_hy, inv_hz):
+    for i in prange(lo0, hi0):
+        for j in range(lo1, hi1):
+            for k in range(lo2, hi2):
+                out[i, j, k] = _divergence_cell_box(u, v, w, i, j, k, sz, inv_hx, inv_hy, inv_hz)
+
+
 def divergence_faces_to_centres(u, v, w, dx, lo, hi, sz, out=None):
-    """Divergence (1/s) of the face velocity (m/s) at cell centres, interior cells only."""
+    """Divergence (1/s) of the face velocity (m/s) at cell centres, interior cells only.
+
+    ``dx``: one spacing (m) or one per axis, (hx, hy) in 2D or (hx, hy, hz): the finite-volume
+    divergence sum_a (u_a,high - u_a,low) / h_a. On cubic cells (all spacings equal) it is the
+    sum of the differences times the one 1/dx, as it always was, so either form of ``dx`` gives
+    the same numbers bit for bit there.
+    """
     if out is None:
         out = np.zeros((v.shape[0], u.shape[1], u.shape[2]), dtype=FLOAT)
-    _divergence(u, v, w, out, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], sz, 1.0 / dx)
+    h = tuple(float(x) for x in np.atleast_1d(np.asarray(dx, dtype=float)))
+    if len(h) == 2 or (len(h) == 3 and sz == 0):
+        h = h[:2] + (h[0],)  # 2D: nothing differences along z, its spacing plays no part
+    if len(set(h)) == 1:
+        _divergence(u, v, w, out, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], sz, 1.0 / h[0])
+    else:
+        _divergence_box(u, v, w, out, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], sz,
+                        1.0 / h[0], 1.0 / h[1], 1.0 / h[2])
     return out
 
 

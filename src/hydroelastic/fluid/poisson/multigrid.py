@@ -5,16 +5,28 @@ Solves A p = b for the variable-density pressure operator of
 
 Method
 ------
-* Cell-centred hierarchy: each coupled axis with n > 1 is halved,
-  n_c = ceil(n/2).  For odd n the last coarse cell has one fine child; the
-  missing child counts as an inactive cell with zero coefficients, zero kappa
-  and zero residual, i.e. the coarse cell is "half full".  Periodic axes keep
-  wrapping on every level.
+* Cell-centred hierarchy: each coarsened axis is halved, n_c = ceil(n/2).  For
+  odd n the last coarse cell has one fine child; the missing child counts as an
+  inactive cell with zero coefficients, zero kappa and zero residual, i.e. the
+  coarse cell is "half full".  Periodic axes keep wrapping on every level.
+* Which axes a level coarsens (semi-coarsening, :func:`coarsened_axes`): the
+  faces normal to axis a carry beta / h_a^2, so on cells longer than they are
+  tall (hx = 4 hy) the short axis couples 16 times more strongly.  Point
+  Gauss-Seidel then smooths the error only along the strong axes; along a weak
+  axis it stays oscillatory, and a coarse grid coarsened along that axis cannot
+  represent it (full coarsening: the iteration count grows with the aspect
+  ratio).  So each level halves only the axes (with n > 1) whose spacing is
+  within a factor sqrt(2) of the smallest spacing of that level, and doubles
+  their spacing; the others keep theirs.  Each such level brings the cells
+  closer to cubes (4:1 -> 2:1 -> 1:1), from where every axis is coarsened, as
+  on cubic cells, whose hierarchy is therefore the full-coarsening one.
 * Coarse operator by rediscretisation: a coarse face coefficient is the average
   of the fine faces that make up the coarse face, divided by the coarse spacing
-  squared; kappa and the dirichlet boundary betas are averaged likewise.  (The
-  Galerkin product P^T A P with piecewise-constant P would be twice as stiff on
-  smooth modes, which is why rediscretisation converges better here.)
+  squared along the face normal (a quarter of the fine beta / h^2 on a coarsened
+  axis, unchanged on a kept one); kappa and the dirichlet boundary betas are
+  averaged likewise.  (The Galerkin product P^T A P with piecewise-constant P
+  would be twice as stiff on smooth modes, which is why rediscretisation
+  converges better here.)
 * Restriction = average of the child residuals (fused with the residual
   computation, so the fine residual is never stored); prolongation =
   piecewise-constant injection.  Restriction is a positive multiple of P^T.
@@ -48,7 +60,8 @@ from hydroelastic.backend import FLOAT, loop_driver, prange, serial_kernel
 
 from .multigrid_levels import (CONFLICT, CXF, CYF, CZF, NX, NY, NZ, OFF, SIDE, SPLIT, colour_pass, dense_coarse_matrix,
                                first_red_pass, prolong_add, restrict_residual, setup_hierarchy)
-from .operator import apply_flat, check_shapes, fill_fine_coefficients, is_singular, parse_bc, threaded
+from .operator import (apply_flat, axis_spacings, check_shapes, fill_fine_coefficients, inverse_squares, is_singular,
+                       parse_bc, threaded)
 from .solver import SolveInfo
 
 # --------------------------------------------------------------------------
@@ -215,14 +228,35 @@ def pcg(x, b, d, q, lv, cw, cs, cb, diag, invd, ubuf, fbuf, Ainv, nu, omega, thr
 # --------------------------------------------------------------------------
 # Hierarchy layout and the solver object
 # --------------------------------------------------------------------------
-def build_levels(shape, periodic, threed, coarse_cells):
-    """Integer level table (see the column names above) and total cell count."""
+#: A level coarsens the axes whose spacing is below this factor times the level's smallest one.
+#: sqrt(2) sits halfway (in log) between the ratios 1 (coarsen both) and 2 (coarsen the short axis
+#: only), so a power-of-two aspect ratio is halved at each level whatever its rounding, and the cells
+#: of a level are never more than sqrt(2):1 apart once cubic-ish (couplings within 2:1).
+SEMI_COARSENING_RATIO = math.sqrt(2.0)
+
+
+def coarsened_axes(spacing, live, semi=True):
+    """Flags (x, y, z) of the axes one level halves: among the ``live`` ones (n > 1 and coupled),
+    those with spacing < SEMI_COARSENING_RATIO * the smallest live spacing (all live ones if not ``semi``)."""
+    if not semi or not any(live):
+        return [int(v) for v in live]
+    h_min = min(h for h, on in zip(spacing, live) if on)
+    return [int(on and h < SEMI_COARSENING_RATIO * h_min) for h, on in zip(spacing, live)]
+
+
+def build_levels(shape, periodic, threed, coarse_cells, spacing=None, semi=True):
+    """Integer level table (see the column names above), total cell count and side-array length.
+
+    ``spacing``: the fine cells' (hx, hy, hz) (None: cubic), which picks the coarsened axes of each
+    level (:func:`coarsened_axes`; cubic cells coarsen every axis with n > 1).
+    """
     rows = []
     nx, ny, nz = shape
+    h = [1.0, 1.0, 1.0] if spacing is None else list(axis_spacings(spacing))
     off = 0
     side_off = 0
     while True:
-        cxf, cyf, czf = int(nx > 1), int(ny > 1), int(threed and nz > 1)
+        cxf, cyf, czf = coarsened_axes(h, [nx > 1, ny > 1, threed and nz > 1], semi)
         last = nx * ny * nz <= coarse_cells or not (cxf or cyf or czf)
         if last:
             cxf = cyf = czf = 0
@@ -235,6 +269,7 @@ def build_levels(shape, periodic, threed, coarse_cells):
         if last:
             break
         nx, ny, nz = (nx + 1) // 2 if cxf else nx, (ny + 1) // 2 if cyf else ny, (nz + 1) // 2 if czf else nz
+        h = [v * 2.0 if f else v for v, f in zip(h, (cxf, cyf, czf))]
     return np.array(rows, dtype=np.int64), off, side_off
 
 
@@ -243,18 +278,27 @@ class MGPCGSolver:
 
     name = "mgpcg"
 
-    def __init__(self, nu: int = 1, omega: float = 1.0, coarse_cells: int = 64, series: bool = False):
-        """nu: smoothing sweeps per side; omega: coarse-correction scale; coarse_cells: dense size."""
+    def __init__(self, nu: int = 1, omega: float = 1.0, coarse_cells: int = 64, series: bool = False,
+                 coarsening: str = "semi"):
+        """nu: smoothing sweeps per side; omega: coarse-correction scale; coarse_cells: dense size;
+        coarsening: "semi" (the axes picked by the cell spacings, :func:`coarsened_axes`) or "full"
+        (every axis on every level, whatever the cells' shape; the same on cubic cells)."""
+        if coarsening not in ("semi", "full"):
+            raise ValueError(f"coarsening must be 'semi' or 'full', got {coarsening!r}")
         self.nu = int(nu)
         self.omega = float(omega)
         self.coarse_cells = int(coarse_cells)
         self.series = bool(series)
+        self.coarsening = coarsening
         self._key = None
 
-    def _storage(self, shape, periodic, threed):
-        key = (shape, tuple(periodic), threed)
+    def _storage(self, shape, periodic, threed, spacing):
+        # the hierarchy depends on the spacings' ratios only
+        h_min = min(spacing)
+        key = (shape, tuple(periodic), threed, tuple(h / h_min for h in spacing))
         if key != self._key:
-            lv, ncell, nside = build_levels(shape, periodic, threed, self.coarse_cells)
+            lv, ncell, nside = build_levels(shape, periodic, threed, self.coarse_cells, spacing,
+                                            self.coarsening == "semi")
             n0 = int(np.prod(shape))
             self._buf = {name: np.zeros(ncell, dtype=FLOAT)
                          for name in ("cw", "cs", "kap", "diag", "invd", "u", "f")}
@@ -270,19 +314,25 @@ class MGPCGSolver:
         return [tuple(int(v) for v in row[:3]) for row in self._lv]
 
     def solve(self, beta_x, beta_y, beta_z, b, dx, bc, kappa=None, x0=None, rtol=1e-8, maxiter=200):
-        """Solve A p = b (p in the units of b*dx^2/beta, Pa for M5) to relative residual rtol."""
+        """Solve A p = b (p in the units of b*dx^2/beta, Pa for M5) to relative residual rtol.
+
+        ``dx``: one spacing (m, cubic cells) or the cells' (hx, hy, hz).
+        """
 
         t0 = time.perf_counter()
         nx, ny, nz, threed = check_shapes(beta_x, beta_y, beta_z, b.shape)
         periodic, dirichlet = parse_bc(bc, threed)
         singular = is_singular(dirichlet, kappa)
-        lv, B = self._storage((nx, ny, nz), periodic, threed)
+        spacing = axis_spacings(dx)
+        if not threed:
+            spacing = spacing[:2] + (spacing[0],)  # z is not coupled in 2D: its spacing plays no part
+        lv, B = self._storage((nx, ny, nz), periodic, threed, spacing)
         n = nx * ny * nz
         bx = np.ascontiguousarray(beta_x, dtype=FLOAT)
         by = np.ascontiguousarray(beta_y, dtype=FLOAT)
         bz = np.ascontiguousarray(beta_z, dtype=FLOAT) if threed else np.zeros((1, 1, 1))
         kp = np.zeros((nx, ny, nz)) if kappa is None else np.ascontiguousarray(kappa, dtype=FLOAT)
-        fill_fine_coefficients(bx, by, bz, kp, 1.0 / (dx * dx), periodic, dirichlet, threed,
+        fill_fine_coefficients(bx, by, bz, kp, *inverse_squares(spacing), periodic, dirichlet, threed,
                                B["cw"][:n], B["cs"][:n], B["cb"][:n] if threed else B["cb"][:0],
                                B["kap"][:n], B["side"], lv[0, SIDE:SIDE + 6])
         setup_hierarchy(lv, B["cw"], B["cs"], B["cb"], B["kap"], B["diag"], B["invd"], B["side"], threed, self.series)

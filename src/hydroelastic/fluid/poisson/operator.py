@@ -2,13 +2,20 @@
 
 M5 reads  div(grad p / rho) = div u*/dt [+ (p - p^n)/(rho c^2 dt^2)].  Written
 with the sign that makes it symmetric positive (semi-)definite, the cell-centred
-finite-volume form on a uniform grid of spacing dx is
+finite-volume form on a uniform grid of box cells of sides (hx, hy, hz) is
 
-    (A p)_c = (1/dx^2) sum_f beta_f (p_c - p_nb(f)) + kappa_c p_c,
+    (A p)_c = sum_a (1/h_a^2) sum_{f normal to a} beta_f (p_c - p_nb(f)) + kappa_c p_c,
 
-with beta = 1/rho on the faces (m^3/kg) and kappa >= 0 the compressibility
-term (1/(rho c^2 dt^2)).  ``A p`` then has units of beta*p/m^2 (1/s^2 when p is
-in Pa).
+the flux through a face, beta (p_c - p_nb) / h_a times its area, divided by the
+cell volume: the area over the volume is 1/h_a, so each axis' faces carry
+1/h_a^2 (one 1/dx^2 on cubic cells).  beta = 1/rho on the faces (m^3/kg) and
+kappa >= 0 is the compressibility term (1/(rho c^2 dt^2)).  ``A p`` then has
+units of beta*p/m^2 (1/s^2 when p is in Pa), and the right-hand side stays the
+cell's divergence / dt whatever the cell shape.
+
+``dx`` is one spacing (cubic cells) or the three (hx, hy, hz) (see
+:func:`axis_spacings`); on cubic cells every axis uses the same 1/(dx*dx), so
+either form gives the same numbers bit for bit.
 
 Storage used by the compiled kernels (here and in :mod:`.multigrid`): every
 cell-shaped array is flattened in C order, cell (i, j, k) at
@@ -18,7 +25,7 @@ The high face of cell c is the low face of its (wrapped) neighbour, so one index
 serves both the neighbour value and the coefficient.  On non-periodic axes the
 boundary face coefficient is stored as 0, which makes the wrapped neighbour drop
 out; this is why the kernels never branch on boundary conditions.  Dirichlet
-faces add ``2 beta / dx^2`` to the diagonal through six per-side arrays.
+faces add ``2 beta / h_a^2`` to the diagonal through six per-side arrays.
 """
 from __future__ import annotations
 
@@ -85,6 +92,26 @@ def check_shapes(beta_x, beta_y, beta_z, b_shape):
     return nx, ny, nz, threed
 
 
+def axis_spacings(dx) -> tuple[float, float, float]:
+    """The cell sides (hx, hy, hz) in m from ``dx``: one spacing (cubic cells) or one per axis.
+
+    Two values are (hx, hy) of a 2D grid (hz = hx, never used there).
+    """
+    h = tuple(float(v) for v in np.atleast_1d(np.asarray(dx, dtype=float)))
+    if len(h) == 1:
+        h = h * 3
+    elif len(h) == 2:
+        h = h + (h[0],)
+    if len(h) != 3 or not all(v > 0.0 and np.isfinite(v) for v in h):
+        raise ValueError(f"dx must be one positive spacing or one per axis, got {dx!r}")
+    return h
+
+
+def inverse_squares(dx) -> tuple[float, float, float]:
+    """(1/hx^2, 1/hy^2, 1/hz^2) in 1/m^2: each the same 1.0 / (h * h) a cubic grid computes."""
+    return tuple(1.0 / (h * h) for h in axis_spacings(dx))
+
+
 def is_singular(dirichlet, kappa) -> bool:
     """True when A has the constants as null space (no dirichlet face, kappa == 0)."""
     return (not dirichlet.any()) and (kappa is None or not np.any(kappa > 0.0))
@@ -94,9 +121,9 @@ def is_singular(dirichlet, kappa) -> bool:
 # Level-0 coefficients from the face betas
 # --------------------------------------------------------------------------
 @loop_driver
-def fill_fine_coefficients(beta_x, beta_y, beta_z, kappa, inv_dx2, periodic, dirichlet,
+def fill_fine_coefficients(beta_x, beta_y, beta_z, kappa, inv_hx2, inv_hy2, inv_hz2, periodic, dirichlet,
                            threed, cw, cs, cb, kap, side, side_off):
-    """Fill low-face coefficients (1/(dx^2) * beta), kappa and dirichlet side terms."""
+    """Fill low-face coefficients (beta / h_a^2 for the faces normal to axis a), kappa and dirichlet side terms."""
     nx, ny, nz = kappa.shape
     for i in prange(nx):
         for j in range(ny):
@@ -106,29 +133,29 @@ def fill_fine_coefficients(beta_x, beta_y, beta_z, kappa, inv_dx2, periodic, dir
                 # Face 0 couples cell 0 with cell n-1 only on a periodic axis
                 # (and not when n == 1: the cell would couple to itself).
                 if i > 0 or (periodic[0] and nx > 1):
-                    cw[c] = beta_x[i, j, k] * inv_dx2
+                    cw[c] = beta_x[i, j, k] * inv_hx2
                 else:
                     cw[c] = 0.0
                 if j > 0 or (periodic[1] and ny > 1):
-                    cs[c] = beta_y[i, j, k] * inv_dx2
+                    cs[c] = beta_y[i, j, k] * inv_hy2
                 else:
                     cs[c] = 0.0
                 if threed:
                     if k > 0 or (periodic[2] and nz > 1):
-                        cb[c] = beta_z[i, j, k] * inv_dx2
+                        cb[c] = beta_z[i, j, k] * inv_hz2
                     else:
                         cb[c] = 0.0
-    # Dirichlet p = 0 on the face, ghost half a cell out: 2 beta / dx^2.
+    # Dirichlet p = 0 on the face, ghost half a cell out: 2 beta / h_a^2.
     for j in range(ny):
         for k in range(nz):
             m = j * nz + k
-            side[side_off[0] + m] = 2.0 * beta_x[0, j, k] * inv_dx2 if dirichlet[0] else 0.0
-            side[side_off[1] + m] = 2.0 * beta_x[nx, j, k] * inv_dx2 if dirichlet[1] else 0.0
+            side[side_off[0] + m] = 2.0 * beta_x[0, j, k] * inv_hx2 if dirichlet[0] else 0.0
+            side[side_off[1] + m] = 2.0 * beta_x[nx, j, k] * inv_hx2 if dirichlet[1] else 0.0
     for i in range(nx):
         for k in range(nz):
             m = i * nz + k
-            side[side_off[2] + m] = 2.0 * beta_y[i, 0, k] * inv_dx2 if dirichlet[2] else 0.0
-            side[side_off[3] + m] = 2.0 * beta_y[i, ny, k] * inv_dx2 if dirichlet[3] else 0.0
+            side[side_off[2] + m] = 2.0 * beta_y[i, 0, k] * inv_hy2 if dirichlet[2] else 0.0
+            side[side_off[3] + m] = 2.0 * beta_y[i, ny, k] * inv_hy2 if dirichlet[3] else 0.0
     for i in range(nx):
         for j in range(ny):
             m = i * ny + j
@@ -136,9 +163,9 @@ def fill_fine_coefficients(beta_x, beta_y, beta_z, kappa, inv_dx2, periodic, dir
             hi = 0.0
             if threed:
                 if dirichlet[4]:
-                    lo = 2.0 * beta_z[i, j, 0] * inv_dx2
+                    lo = 2.0 * beta_z[i, j, 0] * inv_hz2
                 if dirichlet[5]:
-                    hi = 2.0 * beta_z[i, j, nz] * inv_dx2
+                    hi = 2.0 * beta_z[i, j, nz] * inv_hz2
             side[side_off[4] + m] = lo
             side[side_off[5] + m] = hi
 
@@ -249,7 +276,10 @@ def apply_flat(u, out, cw, cs, cb, diag, nx, ny, nz, threed, par):
 
 
 def fine_level_arrays(beta_x, beta_y, beta_z, dx, bc, kappa, arrays=None):
-    """Build the level-0 flat coefficient arrays of A; returns a dict of arrays (1/(m^2) units)."""
+    """Build the level-0 flat coefficient arrays of A; returns a dict of arrays (1/(m^2) units).
+
+    ``dx``: one spacing (m) or (hx, hy, hz).
+    """
     nx, ny, nz = beta_y.shape[0], beta_x.shape[1], beta_x.shape[2]
     threed = nz > 1
     periodic, dirichlet = parse_bc(bc, threed)
@@ -262,8 +292,8 @@ def fine_level_arrays(beta_x, beta_y, beta_z, dx, bc, kappa, arrays=None):
     by = np.ascontiguousarray(beta_y, dtype=FLOAT)
     bz = np.ascontiguousarray(beta_z if threed else np.zeros((1, 1, 1)), dtype=FLOAT)
     kp = np.zeros((nx, ny, nz), dtype=FLOAT) if kappa is None else np.ascontiguousarray(kappa, dtype=FLOAT)
-    inv_dx2 = 1.0 / (dx * dx)
-    fill_fine_coefficients(bx, by, bz, kp, inv_dx2, periodic, dirichlet, threed,
+    inv_hx2, inv_hy2, inv_hz2 = inverse_squares(dx)
+    fill_fine_coefficients(bx, by, bz, kp, inv_hx2, inv_hy2, inv_hz2, periodic, dirichlet, threed,
                            arrays["cw"], arrays["cs"], arrays["cb"], arrays["kap"],
                            arrays["side"], side_off)
     fill_diagonal(nx, ny, nz, threed, arrays["cw"], arrays["cs"], arrays["cb"], arrays["kap"],
@@ -272,7 +302,7 @@ def fine_level_arrays(beta_x, beta_y, beta_z, dx, bc, kappa, arrays=None):
 
 
 def apply_operator(beta_x, beta_y, beta_z, p, dx, bc, kappa=None):
-    """Return A p on the cell grid (p in Pa, dx in m, beta in m^3/kg -> A p in 1/s^2)."""
+    """Return A p on the cell grid (p in Pa, dx in m: one spacing or (hx, hy, hz); beta in m^3/kg -> A p in 1/s^2)."""
     nx, ny, nz, threed = check_shapes(beta_x, beta_y, beta_z, p.shape)
     arr = fine_level_arrays(beta_x, beta_y, beta_z, dx, bc, kappa)
     u = np.ascontiguousarray(p, dtype=FLOAT).ravel()
@@ -282,17 +312,21 @@ def apply_operator(beta_x, beta_y, beta_z, p, dx, bc, kappa=None):
 
 
 def assemble_matrix(beta_x, beta_y, beta_z, dx, bc, kappa=None):
-    """Return A as a scipy CSR matrix over flattened cells (C order), entries in 1/m^2 * beta."""
+    """Return A as a scipy CSR matrix over flattened cells (C order), entries in 1/m^2 * beta.
+
+    ``dx``: one spacing (m) or (hx, hy, hz); the faces normal to axis a carry beta / h_a^2.
+    """
     nx, ny, nz = beta_y.shape[0], beta_x.shape[1], beta_x.shape[2]
     threed = nz > 1
     periodic, dirichlet = parse_bc(bc, threed)
     n = nx * ny * nz
     index = np.arange(n).reshape(nx, ny, nz)
-    inv_dx2 = 1.0 / (dx * dx)
+    inv_h2 = inverse_squares(dx)
     rows, cols, vals = [], [], []
     diag = np.zeros(n) if kappa is None else np.asarray(kappa, dtype=float).ravel().copy()
     faces = [(0, beta_x), (1, beta_y)] + ([(2, beta_z)] if threed else [])
     for axis, beta in faces:
+        inv_dx2 = inv_h2[axis]
         m = index.shape[axis]
         beta = np.asarray(beta, dtype=float)
         # interior faces 1..m-1 join cells f-1 and f

@@ -26,7 +26,10 @@ class PyAMGSolver:
         self.rs_options = rs_options
 
     def solve(self, beta_x, beta_y, beta_z, b, dx, bc, kappa=None, x0=None, rtol=1e-8, maxiter=200):
-        """Solve A p = b to relative residual rtol (p in the units of b*dx^2/beta, Pa for M5)."""
+        """Solve A p = b to relative residual rtol (p in the units of b*dx^2/beta, Pa for M5).
+
+        ``dx``: one spacing (m, cubic cells) or the cells' (hx, hy, hz).
+        """
         import pyamg
 
 

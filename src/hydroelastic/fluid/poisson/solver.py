@@ -24,5 +24,5 @@ class PoissonSolver(Protocol):
 
     def solve(self, beta_x, beta_y, beta_z, b, dx, bc, kappa=None, x0=None,
               rtol=1e-8, maxiter=200) -> SolveInfo:
-        """Solve A p = b on the cell grid to relative residual rtol."""
+        """Solve A p = b on the cell grid to relative residual rtol; dx is one spacing (m) or (hx, hy, hz)."""
         ...
