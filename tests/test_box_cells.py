@@ -172,3 +172,52 @@ def test_the_cfl_limit_takes_each_component_on_its_own_axis():
     limits = step_limits(g, vel, phi_gas, mu, rho, (0.0, 0.0), 0.5, 1.0)
     assert limits["liquid_cfl"] == pytest.approx(0.5 * 0.01 / 1.0)
     assert limits["viscous"] == pytest.approx(0.8 / (2 * nu * (1 / 0.04 ** 2 + 1 / 0.01 ** 2)))
+
+
+# --------------------------------------------------------------------------------------- verification problems on 2:1 cells
+def test_the_lid_driven_cavity_on_box_cells_meets_ghia_as_on_cubes():
+    """Re 100, 32 cells along x and 64 along y (2:1), to steady state: the centreline profiles within the
+    verification problem's 0.02 U of Ghia, Ghia & Shin (1982), and within 0.01 U of the cubic 32^2 run's
+    deviation (measured 0.0057 U against 0.0075 U on cubes)."""
+    from hydroelastic.verification.fluid import _cavity_profiles, cavity_model, run_to_steady
+    deviations = []
+    for aspect in (1, 2):
+        model = cavity_model(32, 100.0, 2, aspect)
+        run_to_steady(model, 0.4, 15.0)
+        u_ref, v_ref, u, v = _cavity_profiles(model)
+        deviations.append(max(np.max(np.abs(u - u_ref[:, 1])), np.max(np.abs(v - v_ref[:, 1]))))
+    assert deviations[1] < 0.02
+    assert abs(deviations[1] - deviations[0]) < 0.01
+
+
+def test_the_taylor_green_vortex_on_box_cells_lies_between_its_two_cubic_grids():
+    """2:1 cells, 16 along x and 32 along y: as fine as the 16^2 grid in x and the 32^2 grid in y, so its
+    error after 1 s (nu = 0.1, steps 0.25 h_min) must lie between theirs (within 10 %: measured 0.0107
+    between 0.0207 and 0.0105)."""
+    from hydroelastic.verification.fluid import _max_error, taylor_green_run
+    err = {}
+    for n, aspect in ((16, 1), (32, 1), (16, 2)):
+        h_min = 2 * np.pi / (n * aspect)
+        err[n, aspect] = _max_error(*taylor_green_run(n, 0.1, 1.0, 0.25 * h_min, aspect))
+    assert 0.9 * err[32, 1] < err[16, 2] < 1.1 * err[16, 1]
+
+
+@pytest.mark.parametrize("dim, n, end", [(2, 40, 0.2), (3, 16, 0.1)])
+def test_still_water_under_air_on_box_cells_stays_still(dim, n, end):
+    """The hydrostatic problem's bounds on cells twice as wide as tall: spurious speed at most
+    poisson_rtol g t, bottom pressure rho g h to 4 n eps (tests/test_verification.py states why)."""
+    from hydroelastic.verification.fluid import hydrostatic_model
+    model, depth, height = hydrostatic_model(n, dim, aspect=2)
+    g = model.grid
+    assert not g.isotropic
+    umax = 0.0
+    while model.time < end - 1e-12:
+        model.step(min(model.stable_dt(0.25, 1e-2), end - model.time))
+        umax = max(umax, model.max_speed())
+    vert = dim - 1
+    sl = list(g.interior())
+    sl[vert] = g.halo[vert]
+    floor = float(np.mean(model.pressure[tuple(sl)])) + 1000.0 * 9.81 * 0.5 * g.spacing[vert]
+    exact = 1000.0 * 9.81 * depth + 1.2 * 9.81 * (height - depth)
+    assert umax <= model.numerics.poisson_rtol * 9.81 * end
+    assert abs(floor - exact) / exact <= 4 * g.cells[vert] * np.finfo(float).eps

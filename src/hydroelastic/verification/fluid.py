@@ -23,10 +23,14 @@ def _read_reference(name: str) -> tuple[list[str], np.ndarray]:
 
 
 # --- lid-driven cavity ------------------------------------------------------------------------------
-def cavity_model(n: int, reynolds: float, dimension: int = 2) -> Model:
-    """Unit cavity (m), lid speed 1 m/s on y_high, density 1, viscosity 1/Re, no gravity."""
-    cells = (n, n, n if dimension == 3 else 1)
-    grid = StaggeredGrid(cells, 1.0 / n, dimension=dimension)
+def cavity_model(n: int, reynolds: float, dimension: int = 2, aspect: int = 1) -> Model:
+    """Unit cavity (m), lid speed 1 m/s on y_high, density 1, viscosity 1/Re, no gravity.
+
+    ``aspect``: box cells ``aspect`` times longer in x than in y (n cells along x, aspect n along y).
+    """
+    cells = (n, aspect * n, n if dimension == 3 else 1)
+    grid = StaggeredGrid(cells, 1.0 / n if aspect == 1 else (1.0 / n, 1.0 / (aspect * n), 1.0 / n),
+                         dimension=dimension)
     wall = Wall(slip=False)
     lid = Wall(slip=False, velocity=(1.0, 0.0, 0.0))
     bcs = BoundaryConditions(((wall, wall), (wall, lid), (wall, wall)))
@@ -55,7 +59,7 @@ def _cavity_profiles(model: Model):
     g = model.grid
     _, u_ref = _read_reference("ghia1982_u_vertical_centreline.csv")
     _, v_ref = _read_reference("ghia1982_v_horizontal_centreline.csv")
-    zc = 0.5 if g.dimension == 3 else 0.5 * g.dx
+    zc = 0.5 if g.dimension == 3 else 0.5 * g.spacing[2]
     u = np.array([sample(g, model.velocity[0], FACES[0], (0.5, y, zc)) for y in u_ref[:, 0]])
     v = np.array([sample(g, model.velocity[1], FACES[1], (x, 0.5, zc)) for x in v_ref[:, 0]])
     return u_ref, v_ref, u, v
@@ -105,7 +109,7 @@ def lid_driven_cavity(quick: bool) -> VerificationResult:
                                                             note="3D flow differs from 2D; sanity bound")
         result.notes.append(f"Re {re:.0f} on {n}^{dim}: steady at t = {t:.1f} L/U after {model.step_count} steps")
         g = model.grid
-        zc = 0.5 if dim == 3 else 0.5 * g.dx
+        zc = 0.5 if dim == 3 else 0.5 * g.spacing[2]
         dense = np.linspace(0.0, 1.0, 201)
         u_dense = [sample(g, model.velocity[0], FACES[0], (0.5, y, zc)) for y in dense]
         v_dense = [sample(g, model.velocity[1], FACES[1], (x, 0.5, zc)) for x in dense]
@@ -117,9 +121,11 @@ def lid_driven_cavity(quick: bool) -> VerificationResult:
 
 
 # --- Taylor-Green vortex --------------------------------------------------------------------------------
-def taylor_green_model(n: int, nu: float) -> Model:
-    """Periodic [0, 2 pi]^2 (m) vortex u = -cos x sin y, v = sin x cos y (m/s), density 1, viscosity nu."""
-    grid = StaggeredGrid((n, n, 1), 2 * np.pi / n, dimension=2)
+def taylor_green_model(n: int, nu: float, aspect: int = 1) -> Model:
+    """Periodic [0, 2 pi]^2 (m) vortex u = -cos x sin y, v = sin x cos y (m/s), density 1, viscosity nu
+    (``aspect``: cells that many times longer in x than in y)."""
+    h = 2 * np.pi / n
+    grid = StaggeredGrid((n, aspect * n, 1), h if aspect == 1 else (h, h / aspect), dimension=2)
     per = (Periodic(), Periodic())
     bcs = BoundaryConditions((per, per, (Wall(), Wall())))
     fluid = PhaseProperties(1.0, nu)
@@ -133,9 +139,10 @@ def taylor_green_model(n: int, nu: float) -> Model:
     return model
 
 
-def taylor_green_run(n: int, nu: float, t_end: float, dt: float) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def taylor_green_run(n: int, nu: float, t_end: float, dt: float,
+                     aspect: int = 1) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Face velocities (m/s) after ``t_end`` (s) in steps of about ``dt`` (s), and the exact ones."""
-    model = taylor_green_model(n, nu)
+    model = taylor_green_model(n, nu, aspect)
     steps = max(1, int(round(t_end / dt)))
     for _ in range(steps):
         model.step(t_end / steps)
@@ -226,13 +233,17 @@ def taylor_green(quick: bool) -> VerificationResult:
 
 
 # --- hydrostatics -----------------------------------------------------------------------------------
-def hydrostatic_model(n: int, dimension: int) -> tuple[Model, float, float]:
-    """Tank 0.5 m wide, 1 m high, water (1000 kg/m^3) to 0.5 m under air (1.2 kg/m^3), open top at 0 Pa."""
+def hydrostatic_model(n: int, dimension: int, aspect: int = 1) -> tuple[Model, float, float]:
+    """Tank 0.5 m wide, 1 m high, water (1000 kg/m^3) to 0.5 m under air (1.2 kg/m^3), open top at 0 Pa.
+
+    n cells up; ``aspect``: cells that many times wider than tall.
+    """
     width, height, depth = 0.5, 1.0, 0.5
     dx = height / n
-    nx = int(round(width / dx))
+    nx = int(round(width / (aspect * dx)))
     cells = (nx, n, 1) if dimension == 2 else (nx, nx, n)
-    grid = StaggeredGrid(cells, dx, dimension=dimension)
+    h = dx if aspect == 1 else ((aspect * dx, dx, aspect * dx) if dimension == 2 else (aspect * dx,) * 2 + (dx,))
+    grid = StaggeredGrid(cells, h, dimension=dimension)
     wall = Wall(slip=False)
     vert = dimension - 1
     faces = [(wall, wall), (wall, wall), (wall, wall)]
@@ -267,7 +278,7 @@ def hydrostatic(quick: bool) -> VerificationResult:
         sl = list(g.interior())
         sl[vert] = g.halo[vert]
         p_row = float(np.mean(model.pressure[tuple(sl)]))
-        p_floor = p_row + 1000.0 * 9.81 * 0.5 * g.dx
+        p_floor = p_row + 1000.0 * 9.81 * 0.5 * g.spacing[vert]
         exact = 1000.0 * 9.81 * depth + 1.2 * 9.81 * (height - depth)
         tag = f"{dim}D_{n}"
         # the pressure gradient balances gravity to the Poisson solve's tolerance: a step leaves at most
