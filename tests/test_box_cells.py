@@ -221,3 +221,18 @@ def test_still_water_under_air_on_box_cells_stays_still(dim, n, end):
     exact = 1000.0 * 9.81 * depth + 1.2 * 9.81 * (height - depth)
     assert umax <= model.numerics.poisson_rtol * 9.81 * end
     assert abs(floor - exact) / exact <= 4 * g.cells[vert] * np.finfo(float).eps
+
+
+def test_a_tank_on_box_cells_runs_through_the_cli_and_writes_its_cells(tmp_path):
+    """The built-in wave tank on 4:1 cells of 0.1 m x 0.025 m for 0.1 s: the run finishes, its log names the
+    cells, and its ParaView file carries one spacing per axis (the z spacing of 2D is the x one)."""
+    from hydroelastic.cli import EXIT_OK, main
+    from hydroelastic.io.vtk import read_vti
+    out = tmp_path / "run"
+    assert main(["run", "wave-tank", "--out", str(out), "--quiet", "--set", "grid.dx=[0.1, 0.025]",
+                 "--set", "time.end=0.1", "--set", "output.fields_interval=0.05", "--set", "output.figures=false"]) \
+        == EXIT_OK
+    assert "cells 0.1 x 0.025 m" in (out / "log.txt").read_text()
+    origin, spacing, cells, data = read_vti(sorted((out / "fields").glob("*.vti"))[-1])
+    assert spacing == (0.1, 0.025, 0.1) and cells == (140, 52, 1)
+    assert np.isfinite(data["pressure"]).all()

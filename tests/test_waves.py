@@ -122,13 +122,15 @@ def test_a_tank_that_cannot_work_is_refused_with_the_key_named(override, key, wo
     assert key in str(error.value) and words in str(error.value)
 
 
-def test_a_stopped_tank_resumes_bit_for_bit(tmp_path):
-    """The zones' only state is the liquid they added (Model.liquid_relaxed): a resumed tank is the straight run."""
+@pytest.mark.parametrize("dx", ["0.05", "[0.1, 0.025]"])
+def test_a_stopped_tank_resumes_bit_for_bit(tmp_path, dx):
+    """The zones' only state is the liquid they added (Model.liquid_relaxed): a resumed tank is the straight run,
+    on cubic cells and on 4:1 box cells (whose checkpoint records one size per axis)."""
     import json
 
     from hydroelastic.config.loader import load_case
     from hydroelastic.simulation import Interrupted, run_case
-    overrides = ["grid.dx=0.05", "time.end=0.6", "output.interval=0.02", "output.fields_interval=0",
+    overrides = [f"grid.dx={dx}", "time.end=0.6", "output.interval=0.02", "output.fields_interval=0",
                  "output.figures=false"]
     straight, stopped = tmp_path / "straight", tmp_path / "stopped"
     run_case(load_case("wave-tank", overrides), straight, progress=False)

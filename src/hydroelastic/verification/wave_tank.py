@@ -34,11 +34,12 @@ QUICK_END, FULL_PERIODS = 18.0, 20
 
 
 def _case(cells_per_wavelength: int, end: float, *, current: float = 0.0, across: int = 0,
-          absorption: float = ABSORPTION):
+          absorption: float = ABSORPTION, aspect: float = 1.0):
     """The verification tank as a validated Case: 2D, or 3D with ``across`` cells between a side wall and the
-    symmetry plane (both free-slip walls)."""
+    symmetry plane (both free-slip walls); cells ``aspect`` times longer (and in 3D wider) than tall."""
     from ..config.loader import validate_case
     dx = LENGTH / cells_per_wavelength
+    dz = dx / aspect
     length = (GENERATION + WORKING + absorption) * LENGTH
     three = across > 0
     lower = [0.0, 0.0, 0.0] if three else [0.0, 0.0]
@@ -61,7 +62,8 @@ def _case(cells_per_wavelength: int, end: float, *, current: float = 0.0, across
     if three:
         boundaries |= {"y_low": wall, "y_high": wall}
     data = {"name": "wave-verification", "domain": {"dimension": 3 if three else 2, "lower": lower, "upper": upper},
-            "grid": {"dx": dx}, "time": {"end": float(end), "max_dt": 0.01},
+            "grid": {"dx": dx if aspect == 1.0 else ([dx, dx, dz] if three else [dx, dz])},
+            "time": {"end": float(end), "max_dt": 0.01},
             "waves": {"theory": "stream-function", "height": HEIGHT, "length": LENGTH, "depth": DEPTH,
                       "current": float(current), "generation_length": GENERATION, "absorption_length": absorption},
             "fluids": [{"name": "air", "phase": "gas", "density": 1.2, "viscosity": 1.8e-5},
@@ -72,21 +74,23 @@ def _case(cells_per_wavelength: int, end: float, *, current: float = 0.0, across
 
 
 def _run(cells_per_wavelength: int, end: float, *, current: float = 0.0, across: int = 0,
-         absorption: float = ABSORPTION) -> tuple[dict, dict]:
+         absorption: float = ABSORPTION, aspect: float = 1.0) -> tuple[dict, dict]:
     """(series, summary) of one tank run; cached, so problems that share a run make it once per process."""
-    return _cached_run(int(cells_per_wavelength), float(end), float(current), int(across), float(absorption))
+    return _cached_run(int(cells_per_wavelength), float(end), float(current), int(across), float(absorption),
+                       float(aspect))
 
 
 @functools.lru_cache(maxsize=8)
 def _cached_run(cells_per_wavelength: int, end: float, current: float, across: int,
-                absorption: float) -> tuple[dict, dict]:
+                absorption: float, aspect: float) -> tuple[dict, dict]:
     """:func:`_run` with every argument positional, the cache's key."""
     import json
 
     from ..io.series import read_series
     from ..simulation import run_case
-    case = _case(cells_per_wavelength, end, current=current, across=across, absorption=absorption)
-    label = (f"lambda / {cells_per_wavelength}" + (f", current {current:.3g} m/s" if current else "")
+    case = _case(cells_per_wavelength, end, current=current, across=across, absorption=absorption, aspect=aspect)
+    label = (f"lambda / {cells_per_wavelength}" + (f", cells {aspect:g}:1" if aspect != 1.0 else "")
+             + (f", current {current:.3g} m/s" if current else "")
              + (f", 3D ({across} cells across)" if across else "") + f", absorption {absorption:g} lambda")
     progress(f"{label}: to t = {end:g} s")
     with tempfile.TemporaryDirectory() as tmp:
@@ -141,6 +145,14 @@ def plot_wave_propagation(result: VerificationResult, path: str) -> None:
     fig.tight_layout(); fig.savefig(path, dpi=110); plt.close(fig)
 
 
+def _volume_metric(result: VerificationResult, tag: str, series: dict, summary: dict, end: float) -> None:
+    """The liquid volume balance: the change of the tank's liquid less what the zones added, over V(0)."""
+    volume = series["liquid_volume"]
+    balance = abs(volume[-1] - volume[0] - summary["liquid_relaxed"]) / volume[0]
+    result.metrics[f"{tag}_volume_balance"] = Metric(
+        float(balance), 0.0, VOLUME_TOL, note=f"|V(t) - V(0) - zones' exchange| / V(0) over {end:.3g} s")
+
+
 @register("wave-propagation", "2D wave tank: the tanker's wave at 1-4 wavelengths past the generation zone, "
           "height, period, second harmonic, volume balance, decay with resolution", plot=plot_wave_propagation)
 def wave_propagation(quick: bool) -> VerificationResult:
@@ -164,10 +176,7 @@ def wave_propagation(quick: bool) -> VerificationResult:
         result.metrics[f"{tag}_second_harmonic_error"] = Metric(
             float(abs(amplitudes[1] / second - 1)), 0.0, HARMONIC_TOL,
             note=f"second harmonic at 1 lambda past the zone against the theory's {second:.4g} m")
-        volume = series["liquid_volume"]
-        balance = abs(volume[-1] - volume[0] - summary["liquid_relaxed"]) / volume[0]
-        result.metrics[f"{tag}_volume_balance"] = Metric(
-            float(balance), 0.0, VOLUME_TOL, note=f"|V(t) - V(0) - zones' exchange| / V(0) over {end:.3g} s")
+        _volume_metric(result, tag, series, summary, end)
         decay = _decay(heights)
         decays.append(decay)
         result.notes.append(f"lambda / {n}: H / H_target = {', '.join(f'{h / HEIGHT:.3f}' for h in heights)} at "
@@ -203,13 +212,14 @@ def wave_reflection(quick: bool) -> VerificationResult:
 @register("wave-current", "2D wave tank on the towing current (Fr = 0.226): Doppler-shifted period and height "
           "at the gauges")
 def wave_current(quick: bool) -> VerificationResult:
-    """Period at the gauges within 1 % of lambda / (c + U), height within 5 %."""
+    """Period at the gauges within 1 % of lambda / (c + U), height within 5 %, volume balance within 0.5 %."""
     result = VerificationResult("wave-current")
     wave = _wave(CURRENT)
     n = 40 if quick else 80
     end = 10.0 if quick else 20 * wave.absolute_period + 8.0
-    series, _ = _run(n, end, current=CURRENT)
+    series, summary = _run(n, end, current=CURRENT)
     heights, periods = _heights(series, wave)
+    _volume_metric(result, f"{n}_per_wavelength", series, summary, end)
     result.metrics[f"{n}_per_wavelength_period_error_max"] = Metric(
         float(np.max(np.abs(periods / wave.absolute_period - 1))), 0.0, PERIOD_TOL,
         note=f"against the Doppler-shifted {wave.absolute_period:.4g} s (intrinsic {wave.period:.4g} s)")
