@@ -65,13 +65,15 @@ def test_bad_per_axis_cell_sizes_are_refused_in_one_line_naming_the_key():
     assert "aspect ratio" in text and "10:1" in text
     text = _problems(FLUME + ["grid.dx=[0.03, 0.01]"])
     assert "x length 2 m is not a whole number" in text and "try x size" in text
-    text = _problems(FLUME + ["numerics.free_surface_particles=true"])
-    assert "numerics.free_surface_particles" in text and "cubic" in text
 
 
-def test_bodies_are_refused_on_box_cells_until_their_coupling_takes_them():
-    with pytest.raises(CaseError, match="bodies take cubic cells only"):
-        load_case("cylinder-entry", ["grid.dx=[0.005, 0.0025]"])
+def test_bodies_and_free_surface_particles_take_box_cells():
+    """The case file takes both on box cells; a body's spacing is bounded by twice the smallest side."""
+    case = load_case("cylinder-entry", ["grid.dx=[0.005, 0.0025]"])
+    assert case.spacing == [0.005, 0.0025] and case.bodies
+    assert load_case("dam-break", FLUME + ["numerics.free_surface_particles=true"]).numerics.free_surface_particles
+    with pytest.raises(CaseError, match=r"coarser than 2 grid.dx \(its smallest\) = 0.005 m"):
+        load_case("cylinder-entry", ["grid.dx=[0.005, 0.0025]", "bodies.0.spacing=0.006"])
 
 
 # --------------------------------------------------------------------------------------- CIP
@@ -221,3 +223,77 @@ def test_still_water_under_air_on_box_cells_stays_still(dim, n, end):
     exact = 1000.0 * 9.81 * depth + 1.2 * 9.81 * (height - depth)
     assert umax <= model.numerics.poisson_rtol * 9.81 * end
     assert abs(floor - exact) / exact <= 4 * g.cells[vert] * np.finfo(float).eps
+
+
+# ------------------------------------------------------------- the coupling and the free-surface particles
+@pytest.mark.parametrize("dim, cells, spacing", [(2, (12, 20), (0.02, 0.01)), (3, (6, 10, 8), (0.02, 0.01, 0.04))])
+def test_trilinear_on_box_cells_reproduces_a_linear_field(dim, cells, spacing):
+    """Centre, face and particle-velocity sampling on box cells give a linear field to round-off (a wrong
+    axis' spacing would be off by the field's whole slope times a cell)."""
+    from hydroelastic.coupling.grid_transfer import sample_at_points
+    from hydroelastic.grid.interpolation import interpolate_centres
+    from hydroelastic.interface.particles import velocity_at_points
+    grid = StaggeredGrid(cells, spacing[:dim], dimension=dim)
+    slope = np.array([3.0, -2.0, 5.0])
+
+    def linear(x, y, z):
+        return 1.0 + slope[0] * x + slope[1] * y + (slope[2] * z if dim == 3 else 0.0)
+
+    rng = np.random.default_rng(1)
+    lengths = np.array(grid.lengths)
+    points = rng.random((200, 3)) * lengths
+    if dim == 2:
+        points[:, 2] = 0.5 * grid.spacing[2]
+    exact = linear(*points.T)
+    centre = linear(*grid.mesh(CENTRE, interior=False))
+    assert np.max(np.abs(interpolate_centres(grid, centre, points) - exact)) < 1e-13
+    faces = [linear(*grid.mesh(f, interior=False)) for f in FACES]
+    for c, f in enumerate(FACES[:dim]):
+        assert np.max(np.abs(sample_at_points(grid, faces[c], points[:, :dim], f) - exact)) < 1e-13
+    got = velocity_at_points(grid, faces, points)
+    assert np.max(np.abs(got[:, :dim] - exact[:, None])) < 1e-13
+
+
+def _transition_cells(profile: np.ndarray) -> int:
+    """Cells of a 1D phi_3 profile strictly between 0.02 and 0.98 (its rise across the surface, both sides)."""
+    return int(np.sum((profile > 0.02) & (profile < 0.98)))
+
+
+def test_the_solid_fraction_on_box_cells_integrates_to_the_body_and_is_as_sharp_in_cells_on_every_axis():
+    """A disk (R = 0.1 m, spacing 6 mm, h = 1.3 spacings) on 2:1 cells (10 mm x 5 mm): phi_3 is 1 inside
+    and integrates to the particles' volume within the cubic test's 1 % (tests/test_coupling.py), and its
+    rise across the surface spans about as many cells along x as along y (measured 8 and 8, as on cubes of
+    5 mm; the isotropic kernel spans 4 along x, ratio 0.5; volume measured 0.05 % low)."""
+    from hydroelastic.coupling.grid_transfer import solid_fraction
+    from hydroelastic.solid import shapes
+    grid = StaggeredGrid((60, 120), (0.01, 0.005))
+    spacing = 0.006
+    pos, vol = shapes.circle((0.3, 0.3), 0.1, spacing)
+    h = 1.3 * spacing
+    phi, rho3 = grid.zeros(), grid.zeros()
+    solid_fraction(grid, [(pos, vol, 800.0 * vol, h)], phi, rho3)
+    inner = phi[grid.interior()][:, :, 0]
+    x, y, _ = grid.mesh()
+    r = np.hypot(x - 0.3, y - 0.3)[:, :, 0]
+    assert np.all(inner[r < 0.1 - 4 * h] >= 0.995) and np.max(inner) == 1.0
+    assert np.sum(inner) * grid.cell_volume == pytest.approx(np.sum(vol), rel=0.01)
+    i0 = int(np.argmin(np.abs(x[:, 0, 0] - 0.3)))
+    j0 = int(np.argmin(np.abs(y[0, :, 0] - 0.3)))
+    along_x, along_y = _transition_cells(inner[:, j0]), _transition_cells(inner[i0, :])
+    assert along_y >= 6
+    assert 0.8 <= along_x / along_y <= 1.25
+
+
+@pytest.mark.parametrize("dim, cells, steps, off_cubic", [(2, 80, 20, 0.001), (3, 24, 15, 0.005)])
+def test_a_held_body_on_box_cells_feels_archimedes_as_on_cubes(dim, cells, steps, off_cubic):
+    """The buoyancy problem's quick held disk (R / h_min = 10) and sphere (6.4) on cells twice as wide as
+    tall: the M12 force within the problem's 1 % of rho g V and of the pressure's surface integral
+    (verification/coupling.py), and within ``off_cubic`` rho g V of the cubic run at the same smallest side
+    (measured: 2D 1.0061 against 1.0062 on cubes, where cubes of the coarse side give 1.0124; 3D 1.0067
+    against 1.0089)."""
+    from hydroelastic.verification.coupling import held_body_forces
+    box, cube = (held_body_forces(dim, cells, steps, aspect=a) for a in (2, 1))
+    up = box["force"][-1]
+    assert up / box["buoyancy"] == pytest.approx(1.0, abs=0.01)
+    assert up / box["surface"][-1] == pytest.approx(1.0, abs=0.01)
+    assert abs(up / box["buoyancy"] - cube["force"][-1] / cube["buoyancy"]) < off_cubic

@@ -160,7 +160,7 @@ class BodySpec(SpecModel):
     points: list[list[float]] | None = spec_field(None, unit="m", doc="polygon (2D): vertices [[x, y], ...], >= 3")
     path: str | None = spec_field(None, unit="", doc="stl (3D): path of a closed surface mesh, relative to the "
                                                  "working directory")
-    spacing: float = spec_field(unit="m", doc="particle spacing; at most 2 grid.dx, typically 0.5-1 dx", gt=0)
+    spacing: float = spec_field(unit="m", doc="particle spacing; at most 2 grid.dx (its smallest on box cells), typically 0.5-1 dx", gt=0)
     smoothing_ratio: float = spec_field(1.3, unit="1", doc="SPH smoothing length h / spacing", ge=1.0, le=2.0)
     material: Literal["pvc", "gms-rubber", "mild-steel"] | MaterialSpec | None = spec_field(
         None, unit="", doc="a registered material name or a [bodies.material] table; elastic bodies need one")
@@ -275,8 +275,16 @@ def _stl_bounds(path: str) -> tuple[tuple[list[float], list[float]] | None, str]
 
 
 def body_problems(bodies: list[BodySpec], dimension: int, lower: list[float], upper: list[float],
-                  dx: float) -> list[tuple[str, Any, str]]:
-    """Cross-checks of the bodies against the domain: dimension, inside the walls, spacing, unique names."""
+                  dx: float, isotropic: bool = True) -> list[tuple[str, Any, str]]:
+    """Cross-checks of the bodies against the domain: dimension, inside the walls, spacing, unique names.
+
+    ``dx``: the smallest cell side (m); ``isotropic``: whether the cells are cubes (only the
+    message says which). The particle spacing is bounded by 2 h_min, not 2 h_max: the grid
+    couples a body through a kernel as wide in cells along every axis as on cubes of side
+    h_min (``coupling.grid_transfer.kernel_stretch``), so along the finest axis the body is
+    seen exactly as on such cubes, and that is the axis on which too coarse a particle lattice
+    shows first; 2 h_max would let a body through that the same grid of cubes h_min refuses.
+    """
     problems, names = [], set()
     d = dimension
     for i, b in enumerate(bodies):
@@ -331,7 +339,8 @@ def body_problems(bodies: list[BodySpec], dimension: int, lower: list[float], up
         if b.ring_gauges is not None and d != 2:
             problems.append((f"{at}.ring_gauges", NO_VALUE, "ring gauges exist only in 2D"))
         if b.spacing > 2.0 * dx:
-            problems.append((f"{at}.spacing", b.spacing, f"coarser than 2 grid.dx = {short_float(2 * dx)} m: the grid "
+            size = "grid.dx" if isotropic else "grid.dx (its smallest)"
+            problems.append((f"{at}.spacing", b.spacing, f"coarser than 2 {size} = {short_float(2 * dx)} m: the grid "
                                                          "would see through the body; use spacing <= dx"))
         try:
             volume = b.volume()

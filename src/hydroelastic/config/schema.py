@@ -377,7 +377,7 @@ class Case(SpecModel):
                     + self._profile_problems()
                     + self._stability_problems() + wave_problems(self)
                     + body_problems(self.bodies, self.domain.dimension, self.domain.lower, self.domain.upper,
-                                    min(self.spacing)))
+                                    min(self.spacing), len(set(self.spacing)) == 1))
         if problems:
             raise CaseProblems(problems)
         if self.domain.dimension == 3:
@@ -449,14 +449,6 @@ class Case(SpecModel):
         if not problems and total > limit * (1 + CELL_TOLERANCE):
             problems.append(("grid.dx", dx, f"gives {_count_text(total)} cells, more than grid.max_cells = {limit}; "
                                             "use larger cells"))
-        if not self.grid.isotropic:
-            # paths that still take one cell size: the SPH coupling and the free-surface particles
-            if self.bodies:
-                problems.append(("grid.dx", dx, "bodies take cubic cells only so far (their grid coupling uses "
-                                                "one cell size); give grid.dx one value"))
-            if self.numerics.free_surface_particles:
-                problems.append(("numerics.free_surface_particles", True, "the free-surface particles take cubic "
-                                 "cells only so far; give grid.dx one value or set this false"))
         return problems
 
     @property
@@ -655,7 +647,6 @@ class Case(SpecModel):
     def _probe_problems(self) -> list[tuple[str, Any, str]]:
         """Unique names; points inside the domain with the right length; quantities that exist."""
         d, problems, names = self.domain.dimension, [], set()
-        lo, hi = self.domain.lower, self.domain.upper
         for i, p in enumerate(self.probes):
             at = f"probes.{i}"
             if p.name in names:

@@ -33,6 +33,13 @@
   bodies keep it.
   Measured studies (the rings in air and water, the fit's h and cut): docs/notes/ring-coupling.md.
 
+Box cells (sides h_a): both kernels on the grid keep their width in cells along every axis. The
+scatter's W becomes an ellipsoid stretched by h_a / h_min along each axis and divided by the
+product of the stretches (:func:`kernel_stretch`), so phi_3 still integrates to the body's volume
+and falls over as many cells across the surface along every axis as on cubes of the smallest
+side; the pressure fit takes offsets in cells of each axis (2 h cells along every axis). Sampling
+is trilinear with each axis' own spacing.
+
 Particles are scattered serially (each one touches the (4h/dx + 1)^d grid points of its
 support): the cost is proportional to the number of solid particles, a few per mille of
 a fluid step for the paper's 1,900-particle ring.
@@ -44,39 +51,46 @@ import math
 import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, prange, serial_kernel
-from ..grid.interpolation import storage_origin, trilinear
+from ..grid.interpolation import inverse_spacing, storage_origin, trilinear
 from ..grid.staggered import CENTRE, FACES, StaggeredGrid
 from ..operators.staggered_ops import velocity_faces_to_location
 from ..solid.kernels import SUPPORT, _w
 
 
 @serial_kernel
-def _scatter_kernel(pos, vol, mass, vel, component, h, dim, origin, inv_dx, frac, mass_out, vel_out):
-    """Add sum V W, sum m W and sum V W u_component at every storage point of frac's grid (in place)."""
+def _scatter_kernel(pos, vol, mass, vel, component, h, dim, origin, inv_h, squeeze, stretch_volume, frac, mass_out,
+                    vel_out):
+    """Add sum V W, sum m W and sum V W u_component at every storage point of frac's grid (in place).
+
+    ``inv_h``: 1 / h_a (1/m) of the grid per axis; W is the solid's spline of the scaled offset
+    s_a = r_a squeeze_a divided by ``stretch_volume`` = prod_a (1 / squeeze_a) (see
+    :func:`kernel_stretch`; on cubic cells squeeze = 1 and stretch_volume = 1, the isotropic W).
+    """
     n0, n1, n2 = frac.shape
     reach = SUPPORT * h
+    rx, ry, rz = reach / squeeze[0], reach / squeeze[1], reach / squeeze[2]
     for b in range(pos.shape[0]):
         x, y = pos[b, 0], pos[b, 1]
         z = pos[b, 2]
-        i0 = max(int(math.ceil((x - reach - origin[0]) * inv_dx)), 0)
-        i1 = min(int(math.floor((x + reach - origin[0]) * inv_dx)), n0 - 1)
-        j0 = max(int(math.ceil((y - reach - origin[1]) * inv_dx)), 0)
-        j1 = min(int(math.floor((y + reach - origin[1]) * inv_dx)), n1 - 1)
+        i0 = max(int(math.ceil((x - rx - origin[0]) * inv_h[0])), 0)
+        i1 = min(int(math.floor((x + rx - origin[0]) * inv_h[0])), n0 - 1)
+        j0 = max(int(math.ceil((y - ry - origin[1]) * inv_h[1])), 0)
+        j1 = min(int(math.floor((y + ry - origin[1]) * inv_h[1])), n1 - 1)
         if dim == 3:
-            k0 = max(int(math.ceil((z - reach - origin[2]) * inv_dx)), 0)
-            k1 = min(int(math.floor((z + reach - origin[2]) * inv_dx)), n2 - 1)
+            k0 = max(int(math.ceil((z - rz - origin[2]) * inv_h[2])), 0)
+            k1 = min(int(math.floor((z + rz - origin[2]) * inv_h[2])), n2 - 1)
         else:
             k0, k1 = 0, 0
         for i in range(i0, i1 + 1):
-            dxg = origin[0] + i / inv_dx - x
+            dxg = (origin[0] + i / inv_h[0] - x) * squeeze[0]
             for j in range(j0, j1 + 1):
-                dyg = origin[1] + j / inv_dx - y
+                dyg = (origin[1] + j / inv_h[1] - y) * squeeze[1]
                 for k in range(k0, k1 + 1):
                     r2 = dxg * dxg + dyg * dyg
                     if dim == 3:
-                        dzg = origin[2] + k / inv_dx - z
+                        dzg = (origin[2] + k / inv_h[2] - z) * squeeze[2]
                         r2 += dzg * dzg
-                    w = _w(math.sqrt(r2), h, dim)
+                    w = _w(math.sqrt(r2), h, dim) / stretch_volume
                     if w > 0.0:
                         frac[i, j, k] += vol[b] * w
                         mass_out[i, j, k] += mass[b] * w
@@ -129,9 +143,9 @@ def _blend_slip_kernel(u, c, frac, targets, fluid, grad, lo0, lo1, lo2, hi0, hi1
 
 
 @loop_driver
-def _points_kernel(a, pos, out, o, inv_dx, sz):
+def _points_kernel(a, pos, out, o, inv, sz):
     for n in prange(pos.shape[0]):
-        out[n] = trilinear(a, pos[n, 0], pos[n, 1], pos[n, 2], o[0], o[1], o[2], inv_dx, sz)
+        out[n] = trilinear(a, pos[n, 0], pos[n, 1], pos[n, 2], o[0], o[1], o[2], inv[0], inv[1], inv[2], sz)
 
 
 def _as3(grid: StaggeredGrid, points: np.ndarray) -> np.ndarray:
@@ -143,7 +157,7 @@ def _as3(grid: StaggeredGrid, points: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(p)
     out = np.empty((p.shape[0], 3), dtype=FLOAT)
     out[:, :2] = p
-    out[:, 2] = grid.origin[2] + 0.5 * grid.dx
+    out[:, 2] = grid.origin[2] + 0.5 * grid.spacing[2]
     return out
 
 
@@ -154,11 +168,36 @@ def _vectors3(values: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.column_stack([v, np.zeros(v.shape[0])]))
 
 
+def kernel_stretch(grid: StaggeredGrid) -> tuple[np.ndarray, float]:
+    """The scatter's kernel on the grid's cells: (squeeze_a = h_min / h_a per axis, prod_a h_a / h_min).
+
+    On cubic cells W(|r|, h) is the solid's own spline, its support 2h spanning 2h / dx cells
+    along every axis. On box cells the same W in the scaled offset s_a = r_a h_min / h_a,
+    divided by prod_a (h_a / h_min) so that it still integrates to 1: an ellipsoid whose
+    support spans 2h / h_min cells along every axis, the cubic count on the finest axis. So
+    phi_3 falls from 1 to 0 across the body's surface over the same number of cells along
+    every axis (as sharp in cells as on cubes), the Shepard sum is still a partition of unity
+    (the kernel only widens along the coarse axes) and sum phi_3 V_cell is still the body's
+    volume; the isotropic W instead would fall over half as many cells along an axis of twice
+    the spacing. On cubic cells squeeze = 1 and the divisor 1, which leave every value as the
+    isotropic W gives it, bit for bit.
+    """
+    if grid.isotropic:
+        return np.ones(3, dtype=FLOAT), 1.0
+    hmin = grid.min_spacing
+    d = grid.dimension
+    squeeze = np.array([hmin / h for h in grid.spacing], dtype=FLOAT)
+    if d == 2:
+        squeeze[2] = 1.0
+    return squeeze, float(np.prod([h / hmin for h in grid.spacing[:d]]))
+
+
 def kernel_sums(grid: StaggeredGrid, location: str, positions, volumes, masses, h: float,
                 velocities=None, component: int = -1):
     """sum V W (1), sum m W (kg/m^3) and sum V W u_component (m/s) at every storage point of ``location``.
 
-    Positions (N, d) m, volumes (N,) m^d, masses (N,) kg, h the smoothing length (m).
+    Positions (N, d) m, volumes (N,) m^d, masses (N,) kg, h the smoothing length (m). On box
+    cells W is stretched along the coarse axes (:func:`kernel_stretch`).
     """
     frac = grid.zeros(location)
     mass_sum = grid.zeros(location)
@@ -168,8 +207,10 @@ def kernel_sums(grid: StaggeredGrid, location: str, positions, volumes, masses, 
     pos = _as3(grid, positions)
     vel = _vectors3(velocities) if velocities is not None else np.zeros((1, 3), dtype=FLOAT)
     origin = storage_origin(grid, location)
+    squeeze, stretch_volume = kernel_stretch(grid)
     _scatter_kernel(pos, np.asarray(volumes, dtype=FLOAT), np.asarray(masses, dtype=FLOAT), vel, int(component),
-                    float(h), grid.dimension, origin, 1.0 / grid.dx, frac, mass_sum, vel_sum)
+                    float(h), grid.dimension, origin, inverse_spacing(grid), squeeze, stretch_volume, frac, mass_sum,
+                    vel_sum)
     return frac, mass_sum, vel_sum
 
 
@@ -261,7 +302,7 @@ def _impose_with_slip(grid: StaggeredGrid, velocity, bodies, increment) -> None:
                 targets.append(target)
             grad = [np.zeros(shape, dtype=FLOAT) for _ in range(3)]
             for a in range(d):
-                grad[a][...] = np.gradient(frac, grid.dx, axis=a)
+                grad[a][...] = np.gradient(frac, grid.spacing[a], axis=a)
             _blend_slip_kernel(velocity[c], c, frac, tuple(targets), tuple(fluid[c]), tuple(grad),
                                0, 0, 0, shape[0], shape[1], shape[2])
 
@@ -271,7 +312,8 @@ def sample_at_points(grid: StaggeredGrid, array: np.ndarray, points, location: s
     pos = _as3(grid, points)
     out = np.empty(pos.shape[0], dtype=FLOAT)
     if pos.shape[0]:
-        _points_kernel(np.ascontiguousarray(array), pos, out, storage_origin(grid, location), 1.0 / grid.dx, grid.sz)
+        _points_kernel(np.ascontiguousarray(array), pos, out, storage_origin(grid, location), inverse_spacing(grid),
+                      grid.sz)
     return out
 
 
@@ -281,39 +323,42 @@ def pressure_at_points(grid: StaggeredGrid, pressure: np.ndarray, points) -> np.
 
 
 #: The fluid-pressure fit (see the module docstring): weights W(r, h dx) (cubic spline, support
-#: 2 h dx) times (1 - phi_3 / cut)^+; a point whose weights sum to less than min_weight takes the
-#: fit over 4 h dx; a ridge on the gradient terms (a fraction of the weight sum, gradients in units
-#: of dx) only keeps a degenerate stencil solvable.
+#: 2 h dx; on box cells 2 h cells along each axis) times (1 - phi_3 / cut)^+; a point whose weights
+#: sum to less than min_weight takes the fit over 4 h dx; a ridge on the gradient terms (a fraction
+#: of the weight sum, gradients in units of cells) only keeps a degenerate stencil solvable.
 FLUID_FIT = {"h": 2.0, "cut": 0.5, "ridge": 1e-6, "min_weight": 0.5}
 
 
 @cell_kernel
-def _fluid_fit(p, phi3, x, y, z, o, dx, sz, h_fac, cut, ridge, min_weight):
-    """Weighted linear least-squares value at (x, y, z) m of p over the cells within 2 h_fac dx of phi_3 < cut.
+def _fluid_fit(p, phi3, x, y, z, o, spacing, sz, h_fac, cut, ridge, min_weight):
+    """Weighted linear least-squares value at (x, y, z) m of p over the cells within 2 h_fac cells of phi_3 < cut.
 
-    NaN where no such cell is within reach.
+    ``spacing``: the cell sizes h_a (m) per axis. Offsets and the fit's gradients are in cells of
+    each axis, b_a = r_a / h_a, and W takes |b|: on box cells an ellipsoid 2 h_fac cells wide
+    along every axis (so the fit reaches the same cells as on cubes; W is scaled to 1 at the
+    point, so no normalisation enters). NaN where no such cell is within reach.
     """
-    inv_dx = 1.0 / dx
+    ihx, ihy, ihz = 1.0 / spacing[0], 1.0 / spacing[1], 1.0 / spacing[2]
     n0, n1, n2 = p.shape
     reach = int(np.ceil(2.0 * h_fac))
-    ic = int(np.floor((x - o[0]) * inv_dx + 0.5))
-    jc = int(np.floor((y - o[1]) * inv_dx + 0.5))
-    kc = int(np.floor((z - o[2]) * inv_dx + 0.5)) if sz else 0
+    ic = int(np.floor((x - o[0]) * ihx + 0.5))
+    jc = int(np.floor((y - o[1]) * ihy + 0.5))
+    kc = int(np.floor((z - o[2]) * ihz + 0.5)) if sz else 0
     rz = reach * sz
     a = np.zeros((4, 4))
     b = np.zeros(4)
     basis = np.zeros(4)
     total = 0.0
-    peak = _w(0.0, h_fac, 1)  # the solid's cubic spline in units of dx, scaled to 1 at the point
+    peak = _w(0.0, h_fac, 1)  # the solid's cubic spline in units of cells, scaled to 1 at the point
     for i in range(max(ic - reach, 0), min(ic + reach + 1, n0)):
         for j in range(max(jc - reach, 0), min(jc + reach + 1, n1)):
             for k in range(max(kc - rz, 0), min(kc + rz + 1, n2)):
                 fluid = 1.0 - phi3[i, j, k] / cut
                 if fluid <= 0.0:
                     continue
-                bx = (o[0] + i * dx - x) * inv_dx
-                by = (o[1] + j * dx - y) * inv_dx
-                bz = (o[2] + k * dx - z) * inv_dx * sz
+                bx = (o[0] + i * spacing[0] - x) * ihx
+                by = (o[1] + j * spacing[1] - y) * ihy
+                bz = (o[2] + k * spacing[2] - z) * ihz * sz
                 w = _w(np.sqrt(bx * bx + by * by + bz * bz), h_fac, 1) / peak
                 if w <= 0.0:
                     continue
@@ -345,11 +390,11 @@ def _fluid_fit(p, phi3, x, y, z, o, dx, sz, h_fac, cut, ridge, min_weight):
 
 
 @loop_driver
-def _fluid_points_kernel(p, phi3, pos, out, o, dx, sz, h_fac, cut, ridge, min_weight):
+def _fluid_points_kernel(p, phi3, pos, out, o, spacing, sz, h_fac, cut, ridge, min_weight):
     for n in prange(pos.shape[0]):
-        value = _fluid_fit(p, phi3, pos[n, 0], pos[n, 1], pos[n, 2], o, dx, sz, h_fac, cut, ridge, min_weight)
+        value = _fluid_fit(p, phi3, pos[n, 0], pos[n, 1], pos[n, 2], o, spacing, sz, h_fac, cut, ridge, min_weight)
         if np.isnan(value):  # deep in a thick wall: the fluid on both sides, twice as far
-            value = _fluid_fit(p, phi3, pos[n, 0], pos[n, 1], pos[n, 2], o, dx, sz, 2.0 * h_fac, cut, ridge,
+            value = _fluid_fit(p, phi3, pos[n, 0], pos[n, 1], pos[n, 2], o, spacing, sz, 2.0 * h_fac, cut, ridge,
                                min_weight)
         if not np.isnan(value):
             out[n] = value
@@ -364,6 +409,7 @@ def fluid_pressure_at_points(grid: StaggeredGrid, pressure: np.ndarray, phi_soli
     out = pressure_at_points(grid, pressure, points)
     if out.shape[0]:
         _fluid_points_kernel(np.ascontiguousarray(pressure), np.ascontiguousarray(phi_solid), _as3(grid, points), out,
-                             storage_origin(grid, CENTRE), float(grid.dx), grid.sz, FLUID_FIT["h"],
+                             storage_origin(grid, CENTRE), np.array(grid.spacing, dtype=FLOAT), grid.sz,
+                             FLUID_FIT["h"],
                              FLUID_FIT["cut"], FLUID_FIT["ridge"], FLUID_FIT["min_weight"])
     return out

@@ -17,23 +17,32 @@ def storage_origin(grid: StaggeredGrid, location: str = CENTRE) -> np.ndarray:
     return np.array([grid.coordinates(location)[a][0] for a in range(3)], dtype=FLOAT)
 
 
+def inverse_spacing(grid: StaggeredGrid) -> np.ndarray:
+    """1 / h_a (1/m) per axis (3 numbers): what :func:`trilinear` scales each coordinate by.
+
+    Each is ``1.0 / h_a``, so on cubic cells all three are the ``1.0 / dx`` of before, bit for bit.
+    """
+    return np.array([1.0 / h for h in grid.spacing], dtype=FLOAT)
+
+
 @cell_kernel
-def trilinear(a, x, y, z, ox, oy, oz, inv_dx, sz):
+def trilinear(a, x, y, z, ox, oy, oz, ix, iy, iz, sz):
     """Trilinear (bilinear when sz = 0) interpolant of array a at (x, y, z) (m); storage index 0 at (ox, oy, oz).
 
-    Indices are clamped to the array, fractions are not: outside it the interpolant extends
-    linearly, so a linear field is reproduced everywhere.
+    ``ix, iy, iz``: the inverse spacings 1 / h_a (1/m) of the storage points along each axis
+    (box cells: one per axis; iz unused in 2D). Indices are clamped to the array, fractions are
+    not: outside it the interpolant extends linearly, so a linear field is reproduced everywhere.
     """
     n0, n1, n2 = a.shape
-    sx = (x - ox) * inv_dx
-    sy = (y - oy) * inv_dx
+    sx = (x - ox) * ix
+    sy = (y - oy) * iy
     i = min(max(int(np.floor(sx)), 0), n0 - 2)
     j = min(max(int(np.floor(sy)), 0), n1 - 2)
     tx = sx - i
     ty = sy - j
     k, tz = 0, 0.0
     if sz != 0:
-        szf = (z - oz) * inv_dx
+        szf = (z - oz) * iz
         k = min(max(int(np.floor(szf)), 0), n2 - 2)
         tz = szf - k
     k1 = k + sz
@@ -47,10 +56,10 @@ def trilinear(a, x, y, z, ox, oy, oz, inv_dx, sz):
 
 
 @loop_driver
-def _interpolate_kernel(a, points, out, ox, oy, oz, inv_dx, sz):
-    """Trilinear interpolant of a at every point (rows of points, m) into out."""
+def _interpolate_kernel(a, points, out, ox, oy, oz, inv, sz):
+    """Trilinear interpolant of a at every point (rows of points, m) into out; inv: 1 / h_a per axis."""
     for n in prange(points.shape[0]):
-        out[n] = trilinear(a, points[n, 0], points[n, 1], points[n, 2], ox, oy, oz, inv_dx, sz)
+        out[n] = trilinear(a, points[n, 0], points[n, 1], points[n, 2], ox, oy, oz, inv[0], inv[1], inv[2], sz)
 
 
 def interpolate_centres(grid: StaggeredGrid, a: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -59,5 +68,5 @@ def interpolate_centres(grid: StaggeredGrid, a: np.ndarray, points: np.ndarray) 
     out = np.empty(points.shape[0], dtype=FLOAT)
     if points.shape[0]:
         _interpolate_kernel(a, np.ascontiguousarray(points, dtype=FLOAT), out, o[0], o[1], o[2],
-                            1.0 / grid.dx, grid.sz)
+                            inverse_spacing(grid), grid.sz)
     return out

@@ -66,6 +66,15 @@ Volume-neutral variants (``conserve``; a documented deviation from docs/method.m
     Measured studies (every variant on Zalesak's disk and the single vortex, with CIP and THINC,
     and what was tried and dropped): docs/notes/zalesak-and-particles.md.
 
+Box cells (sides h_a per axis): distances stay in metres and every length "in dx" that compares
+with the particles' radii (SLOPE_FLOOR, SUPPORT_GAP, SUPPORT_SATURATE) is in units of the smallest
+side h_min, as the radii are (:mod:`.particles`); SUPPORT_BAND, which picks the grid cells the
+surface passes through, is in units of the largest side h_max (such a cell's centre lies up to
+h_max from the surface along the coarse axis). Windows (``reach``) count cells per axis, so they
+cover at least as many metres as on cubes of side h_min. The kernel form's W takes the offset in
+cells of each axis (h = 1 cell along every axis) and divides by prod h_a, so that a band filled at
+the target density still sums to 1. Gradients take each axis' own spacing.
+
 After the change, the CIP gradient gets Yabe's non-advection update
 ``grad += grad(phi' - phi)`` (central differences, interior cells), scattered from the changed
 cells only. The caller refills the halos of phi and grad.
@@ -110,20 +119,22 @@ def _cubic_spline(r, h, sigma):
 
 
 @cell_kernel
-def _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, n, cells, values, ox, oy, oz, dx, sz, reach,
-                    kernel, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2):
+def _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, n, cells, values, ox, oy, oz, hx, hy, hz, sz,
+                    reach, kernel, scaled, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2):
     """(cell, P) pairs of particle n for the (2 reach + 1)^d cells around it; cell = -1 outside the interior.
 
     P: phi_p V_p W (kernel form), or (distance form) the cell's profile moved out to the sphere
     where the sphere reaches past the grid surface (d_P > d_G), 0 elsewhere (no change).
+    ``hx, hy, hz``: cell sizes (m). ``scaled`` (box cells): W takes the offset in cells of each
+    axis, |(r_a / h_a)|, with h = 1 and sigma already divided by prod h_a.
     """
-    inv_dx = 1.0 / dx
-    half = 0.5 * inv_dx
+    ix, iy, iz = 1.0 / hx, 1.0 / hy, 1.0 / hz
+    halfx, halfy, halfz = 0.5 * ix, 0.5 * iy, 0.5 * iz
     x, y, z = pos[n, 0], pos[n, 1], pos[n, 2]
-    # nearest cell centre: every centre within reach dx of the particle is in the window
-    ic = int(np.floor((x - ox) * inv_dx + 0.5))
-    jc = int(np.floor((y - oy) * inv_dx + 0.5))
-    kc = int(np.floor((z - oz) * inv_dx + 0.5)) if sz else lo2
+    # nearest cell centre: every centre within reach cells of the particle is in the window
+    ic = int(np.floor((x - ox) * ix + 0.5))
+    jc = int(np.floor((y - oy) * iy + 0.5))
+    kc = int(np.floor((z - oz) * iz + 0.5)) if sz else lo2
     width = 2 * reach + 1
     rz = reach * sz
     slot = n * width * width * (width if sz else 1)
@@ -134,17 +145,20 @@ def _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, n, cells, value
                 cells[slot] = (i * n1 + j) * n2 + k if inside else -1
                 value = 0.0
                 if inside:
-                    rx, ry, rzz = ox + i * dx - x, oy + j * dx - y, (oz + k * dx - z) * sz
+                    rx, ry, rzz = ox + i * hx - x, oy + j * hy - y, (oz + k * hz - z) * sz
                     dist = np.sqrt(rx * rx + ry * ry + rzz * rzz)
                     if kernel:
+                        if scaled:
+                            sx, sy, szz = rx * ix, ry * iy, rzz * iz
+                            dist = np.sqrt(sx * sx + sy * sy + szz * szz)
                         value = phi_p[n] * volume * _cubic_spline(dist, h, sigma)
                     else:
                         dp = radius[n] - dist  # the sphere's liquid distance at the cell (m)
                         dg = dgrid[i, j, k]
                         if dp > dg:
-                            gx = (phi[i + 1, j, k] - phi[i - 1, j, k]) * half
-                            gy = (phi[i, j + 1, k] - phi[i, j - 1, k]) * half
-                            gz = (phi[i, j, k + sz] - phi[i, j, k - sz]) * half
+                            gx = (phi[i + 1, j, k] - phi[i - 1, j, k]) * halfx
+                            gy = (phi[i, j + 1, k] - phi[i, j - 1, k]) * halfy
+                            gz = (phi[i, j, k + sz] - phi[i, j, k - sz]) * halfz
                             slope = max(np.sqrt(gx * gx + gy * gy + gz * gz), floor_slope)
                             value = min(phi[i, j, k] + slope * (dp - dg), 0.5 + slope * dp)
                             value = phi_p[n] * min(max(value, 0.0), 1.0)
@@ -153,12 +167,12 @@ def _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, n, cells, value
 
 
 @loop_driver
-def _pairs_kernel(pos, radius, phi_p, phi, dgrid, floor_slope, cells, values, ox, oy, oz, dx, sz, reach, kernel,
-                  h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2):
+def _pairs_kernel(pos, radius, phi_p, phi, dgrid, floor_slope, cells, values, ox, oy, oz, hx, hy, hz, sz, reach,
+                  kernel, scaled, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2):
     """(cell, P) pairs of every particle (each particle writes its own slots: no race)."""
     for n in prange(pos.shape[0]):
-        _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, loop_index(n), cells, values, ox, oy, oz, dx,
-                        sz, reach, kernel, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2)
+        _particle_pairs(pos, radius, phi_p, phi, dgrid, floor_slope, loop_index(n), cells, values, ox, oy, oz, hx,
+                        hy, hz, sz, reach, kernel, scaled, h, sigma, volume, lo0, lo1, lo2, hi0, hi1, hi2, n1, n2)
 
 
 def escaped(grid: StaggeredGrid, particles: FreeSurfaceParticles, phi: np.ndarray):
@@ -204,12 +218,19 @@ def _estimate(grid, particles, phi, method):
     o = storage_origin(g)
     lo, hi = g.bounds()
     shape = g.shape()
-    h = g.dx
-    sigma = (10.0 / (7.0 * np.pi * h * h)) if g.dimension == 2 else 1.0 / (np.pi * h ** 3)
+    scaled = not g.isotropic
+    if scaled:  # the spline in cells of each axis (h = 1 cell), normalised by the cell's sides
+        hs = g.spacing
+        h = 1.0
+        sigma = (10.0 / (7.0 * np.pi)) / (hs[0] * hs[1]) if g.dimension == 2 else 1.0 / (np.pi * hs[0] * hs[1] * hs[2])
+    else:
+        h = g.dx
+        sigma = (10.0 / (7.0 * np.pi * h * h)) if g.dimension == 2 else 1.0 / (np.pi * h ** 3)
     volume = g.cell_volume / particles.per_cell
+    sp = g.spacing
     _pairs_kernel(np.ascontiguousarray(positions, dtype=FLOAT), np.ascontiguousarray(radius, dtype=FLOAT),
-                  np.ascontiguousarray(phi_p, dtype=FLOAT), phi, dgrid, SLOPE_FLOOR / g.dx,
-                  cells, values, o[0], o[1], o[2], float(g.dx), g.sz, reach, kernel, h, sigma, volume,
+                  np.ascontiguousarray(phi_p, dtype=FLOAT), phi, dgrid, SLOPE_FLOOR / g.min_spacing,
+                  cells, values, o[0], o[1], o[2], sp[0], sp[1], sp[2], g.sz, reach, kernel, scaled, h, sigma, volume,
                   *lo, *hi, shape[1], shape[2])
     use = cells >= 0
     cells, values = cells[use], values[use]
@@ -293,8 +314,8 @@ def _gradient_source(grid: StaggeredGrid, grad: np.ndarray, cells: np.ndarray, d
     ijk = np.stack(np.unravel_index(cells, shape), axis=1)
     lo, hi = (np.array(b) for b in grid.bounds())
     strides = np.array([shape[1] * shape[2], shape[2], 1])
-    half = delta * (0.5 / grid.dx)
     for a in range(grid.dimension):
+        half = delta * (0.5 / grid.spacing[a])
         target = grad[a].reshape(-1)
         for sign in (-1, 1):
             nb = ijk.copy()
@@ -316,21 +337,21 @@ SUPPORT_SATURATE = 1.0
 
 
 @serial_kernel
-def _stamp_support(pos, radius, support, ox, oy, oz, dx, sz, reach, lo0, lo1, lo2, hi0, hi1, hi2):
-    """support[cell] = max(support[cell], r_p - |x_cell - x_p|) for the cells within reach of each particle."""
-    inv_dx = 1.0 / dx
+def _stamp_support(pos, radius, support, ox, oy, oz, hx, hy, hz, sz, reach, lo0, lo1, lo2, hi0, hi1, hi2):
+    """support[cell] = max(support[cell], r_p - |x_cell - x_p|) for the cells within reach (cells per axis) of each particle."""
+    ix, iy, iz = 1.0 / hx, 1.0 / hy, 1.0 / hz
     rz = reach * sz
     for n in range(pos.shape[0]):
         x, y, z = pos[n, 0], pos[n, 1], pos[n, 2]
-        ic = int(np.floor((x - ox) * inv_dx + 0.5))
-        jc = int(np.floor((y - oy) * inv_dx + 0.5))
-        kc = int(np.floor((z - oz) * inv_dx + 0.5)) if sz else lo2
+        ic = int(np.floor((x - ox) * ix + 0.5))
+        jc = int(np.floor((y - oy) * iy + 0.5))
+        kc = int(np.floor((z - oz) * iz + 0.5)) if sz else lo2
         for i in range(max(ic - reach, lo0), min(ic + reach + 1, hi0)):
-            rx = ox + i * dx - x
+            rx = ox + i * hx - x
             for j in range(max(jc - reach, lo1), min(jc + reach + 1, hi1)):
-                ry = oy + j * dx - y
+                ry = oy + j * hy - y
                 for k in range(max(kc - rz, lo2), min(kc + rz + 1, hi2)):
-                    rzz = (oz + k * dx - z) * sz
+                    rzz = (oz + k * hz - z) * sz
                     value = radius[n] - np.sqrt(rx * rx + ry * ry + rzz * rzz)
                     if value > support[i, j, k]:
                         support[i, j, k] = value
@@ -344,7 +365,7 @@ def particle_support(grid: StaggeredGrid, particles: FreeSurfaceParticles, reach
         lo, hi = grid.bounds()
         _stamp_support(np.ascontiguousarray(particles.positions, dtype=FLOAT),
                        np.ascontiguousarray(particles.radius, dtype=FLOAT), support, o[0], o[1], o[2],
-                       float(grid.dx), grid.sz, int(reach), *lo, *hi)
+                       *grid.spacing, grid.sz, int(reach), *lo, *hi)
     return support
 
 
@@ -362,10 +383,12 @@ def remove_unsupported(grid: StaggeredGrid, particles: FreeSurfaceParticles, phi
     interior = np.zeros(g.shape(), dtype=bool)
     interior[g.interior()] = True
     # the envelope never exceeds r_max: deeper cells are compared at that depth
-    gap = (np.minimum(dgrid, particles.radius_max) - support) / g.dx - SUPPORT_GAP
-    # the surface's own cells only (|d_G| < SUPPORT_BAND dx): deeper liquid with no particle in
-    # reach is not evidence of a surface error, and beyond the band d_G is not known
-    cand = interior & (phi > 0.0) & (gap > 0.0) & (np.abs(dgrid) < SUPPORT_BAND * g.dx)
+    gap = (np.minimum(dgrid, particles.radius_max) - support) / g.min_spacing - SUPPORT_GAP
+    # the surface's own cells only (|d_G| < SUPPORT_BAND dx; h_max on box cells, where a cell the
+    # surface passes through along the coarse axis has its centre up to h_max from it): deeper
+    # liquid with no particle in reach is not evidence of a surface error, and beyond the band d_G
+    # is not known
+    cand = interior & (phi > 0.0) & (gap > 0.0) & (np.abs(dgrid) < SUPPORT_BAND * g.max_spacing)
     if exclude is not None and exclude.size:
         cand.reshape(-1)[exclude] = False
     cells = np.flatnonzero(cand)

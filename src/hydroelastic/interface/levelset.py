@@ -27,6 +27,15 @@ convex surface it is an overestimate (the tangent planes lie in the gas), on a c
 underestimate. For the particles' radius (clamped to [0.1, 0.5] dx) and band test this is
 plenty.
 
+Box cells (sides h_a per axis): the level set is in metres throughout (the gradient, the
+normal, the positions take each axis' own spacing). The line search is bounded by 1.5 h_max (the
+crossing lies within one cell along the axis the sign changed on, at most the largest side away);
+the tangent pieces have radius h_max / 2, since neighbouring surface points lie up to a cell's
+largest side apart (where the surface runs along the coarse axis) and smaller pieces would leave
+gaps whose distance is overestimated; ``reach`` counts cells per axis, so the band covers at
+least reach h_min in every direction, and far is (reach + 1) h_min. On cubic cells every one of
+these is the dx of before.
+
 Cost: two vectorised passes over the array (the sign comparison that finds interface cells
 and the fill of ``far``); every per-element loop runs over interface cells times a window of
 ``(2 reach + 1)^d`` cells: proportional to the interface area.
@@ -44,27 +53,31 @@ from ..grid.staggered import CENTRE, StaggeredGrid
 
 # ----------------------------------------------------------------------------- kernels
 @cell_kernel
-def _surface_point(phi, i, j, k, ox, oy, oz, dx, sz, out, m):
-    """Point (m) on phi = 0.5 along the normal line through the centre of cell (i, j, k); out[m] = (x, y, z, ok, n)."""
-    inv2dx = 0.5 / dx
-    gx = (phi[i + 1, j, k] - phi[i - 1, j, k]) * inv2dx
-    gy = (phi[i, j + 1, k] - phi[i, j - 1, k]) * inv2dx
-    gz = (phi[i, j, k + sz] - phi[i, j, k - sz]) * inv2dx
+def _surface_point(phi, i, j, k, ox, oy, oz, hx, hy, hz, hmin, hmax, sz, out, m):
+    """Point (m) on phi = 0.5 along the normal line through the centre of cell (i, j, k); out[m] = (x, y, z, ok, n).
+
+    ``hx, hy, hz``: the cell sizes (m); the gradient, hence the normal, is in metres.
+    """
+    gx = (phi[i + 1, j, k] - phi[i - 1, j, k]) * (0.5 / hx)
+    gy = (phi[i, j + 1, k] - phi[i, j - 1, k]) * (0.5 / hy)
+    gz = (phi[i, j, k + sz] - phi[i, j, k - sz]) * (0.5 / hz)
     norm = np.sqrt(gx * gx + gy * gy + gz * gz)
-    xc = ox + i * dx
-    yc = oy + j * dx
-    zc = oz + k * dx
+    xc = ox + i * hx
+    yc = oy + j * hy
+    zc = oz + k * hz
     out[m, 0], out[m, 1], out[m, 2], out[m, 3] = xc, yc, zc, 0.0
     out[m, 4], out[m, 5], out[m, 6] = 0.0, 0.0, 0.0
-    if norm * dx < 1e-9:  # a flat phi has no normal: no surface point from this cell
+    if norm * hmin < 1e-9:  # a flat phi has no normal: no surface point from this cell
         return
     nx, ny, nz = gx / norm, gy / norm, gz / norm
-    limit = 1.5 * dx
-    inv_dx = 1.0 / dx
+    # the crossing lies within a cell of the centre along the axis phi - 0.5 changed sign on:
+    # at most the largest side away
+    limit = 1.5 * hmax
+    ix, iy, iz = 1.0 / hx, 1.0 / hy, 1.0 / hz
     f0 = phi[i, j, k] - 0.5
     s0 = 0.0
     s1 = min(max(-f0 / norm, -limit), limit)
-    f1 = trilinear(phi, xc + s1 * nx, yc + s1 * ny, zc + s1 * nz, ox, oy, oz, inv_dx, sz) - 0.5
+    f1 = trilinear(phi, xc + s1 * nx, yc + s1 * ny, zc + s1 * nz, ox, oy, oz, ix, iy, iz, sz) - 0.5
     # secant steps on the interpolant along the line: the linear estimate s1 is off where the
     # profile is curved (a CIP-sharpened tanh-like step), two or three steps fix that
     for _ in range(4):
@@ -74,7 +87,7 @@ def _surface_point(phi, i, j, k, ox, oy, oz, dx, sz, out, m):
         s2 = min(max(s2, -limit), limit)
         s0, f0 = s1, f1
         s1 = s2
-        f1 = trilinear(phi, xc + s1 * nx, yc + s1 * ny, zc + s1 * nz, ox, oy, oz, inv_dx, sz) - 0.5
+        f1 = trilinear(phi, xc + s1 * nx, yc + s1 * ny, zc + s1 * nz, ox, oy, oz, ix, iy, iz, sz) - 0.5
     if abs(f1) > 0.05:  # no crossing found near the line: fall back to the linear estimate
         s1 = min(max(-(phi[i, j, k] - 0.5) / norm, -limit), limit)
     out[m, 0] = xc + s1 * nx
@@ -85,33 +98,34 @@ def _surface_point(phi, i, j, k, ox, oy, oz, dx, sz, out, m):
 
 
 @loop_driver
-def _surface_points_kernel(phi, cells, out, ox, oy, oz, dx, sz):
+def _surface_points_kernel(phi, cells, out, ox, oy, oz, hx, hy, hz, hmin, hmax, sz):
     """Surface point of every interface cell (rows of cells: storage i, j, k) into out (M, 7)."""
     for m in prange(cells.shape[0]):
-        _surface_point(phi, cells[m, 0], cells[m, 1], cells[m, 2], ox, oy, oz, dx, sz, out, loop_index(m))
+        _surface_point(phi, cells[m, 0], cells[m, 1], cells[m, 2], ox, oy, oz, hx, hy, hz, hmin, hmax, sz, out,
+                       loop_index(m))
 
 
 @serial_kernel
-def _stamp_distance(points, normals, dist2, ox, oy, oz, dx, sz, reach, lo0, lo1, lo2, hi0, hi1, hi2):
+def _stamp_distance(points, normals, dist2, ox, oy, oz, hx, hy, hz, rho, sz, reach, lo0, lo1, lo2, hi0, hi1, hi2):
     """dist2[cell] = min(dist2[cell], squared distance to the tangent piece at p) for cells within reach of each p.
 
-    Serial: windows of neighbouring points overlap and a parallel min-scatter would race.
+    ``hx, hy, hz``: cell sizes (m); ``rho`` (m) the radius of each tangent piece. Serial: windows
+    of neighbouring points overlap and a parallel min-scatter would race.
     """
-    inv_dx = 1.0 / dx
-    rho = 0.5 * dx
+    ix, iy, iz = 1.0 / hx, 1.0 / hy, 1.0 / hz
     rz = reach * sz
     for m in range(points.shape[0]):
         px, py, pz = points[m, 0], points[m, 1], points[m, 2]
         nx, ny, nz = normals[m, 0], normals[m, 1], normals[m, 2]
-        ic = int(np.floor((px - ox) * inv_dx + 0.5))
-        jc = int(np.floor((py - oy) * inv_dx + 0.5))
-        kc = int(np.floor((pz - oz) * inv_dx + 0.5)) if sz else lo2
+        ic = int(np.floor((px - ox) * ix + 0.5))
+        jc = int(np.floor((py - oy) * iy + 0.5))
+        kc = int(np.floor((pz - oz) * iz + 0.5)) if sz else lo2
         for i in range(max(ic - reach, lo0), min(ic + reach + 1, hi0)):
-            dxp = ox + i * dx - px
+            dxp = ox + i * hx - px
             for j in range(max(jc - reach, lo1), min(jc + reach + 1, hi1)):
-                dyp = oy + j * dx - py
+                dyp = oy + j * hy - py
                 for k in range(max(kc - rz, lo2), min(kc + rz + 1, hi2)):
-                    dzp = (oz + k * dx - pz) * sz
+                    dzp = (oz + k * hz - pz) * sz
                     a = dxp * nx + dyp * ny + dzp * nz
                     t2 = dxp * dxp + dyp * dyp + dzp * dzp - a * a
                     e = max(np.sqrt(max(t2, 0.0)) - rho, 0.0)
@@ -158,7 +172,9 @@ def surface_points(grid: StaggeredGrid, phi: np.ndarray, cells: np.ndarray | Non
     out = np.zeros((cells.shape[0], 7), dtype=FLOAT)
     if cells.shape[0]:
         o = storage_origin(grid, CENTRE)
-        _surface_points_kernel(phi, cells, out, o[0], o[1], o[2], float(grid.dx), grid.sz)
+        h = grid.spacing
+        _surface_points_kernel(phi, cells, out, o[0], o[1], o[2], h[0], h[1], h[2], grid.min_spacing,
+                               grid.max_spacing, grid.sz)
     found = out[:, 3] > 0.5
     return np.ascontiguousarray(out[found, :3]), np.ascontiguousarray(out[found, 4:7])
 
@@ -174,15 +190,21 @@ def _reflect_halos(grid: StaggeredGrid, a: np.ndarray) -> None:
 
 
 def signed_distance_band(grid: StaggeredGrid, phi: np.ndarray, reach: int = 6) -> InterfaceBand:
-    """Signed distance (m, liquid positive) to phi = 0.5 in the cells within ``reach`` cells of the surface."""
+    """Signed distance (m, liquid positive) to phi = 0.5 in the cells within ``reach`` cells of the surface.
+
+    ``reach`` counts cells along each axis, so on box cells the band covers at least
+    ``reach h_min`` (m) in every direction; ``far`` is ``(reach + 1) h_min``.
+    """
     cells = interface_cells(grid, phi)
     points, normals = surface_points(grid, phi, cells)
-    far = (reach + 1) * grid.dx
+    far = (reach + 1) * grid.min_spacing
     dist2 = np.full(phi.shape, far * far, dtype=FLOAT)
     if points.shape[0]:
         o = storage_origin(grid, CENTRE)
         lo, hi = grid.bounds()
-        _stamp_distance(points, normals, dist2, o[0], o[1], o[2], float(grid.dx), grid.sz, int(reach), *lo, *hi)
+        h = grid.spacing
+        _stamp_distance(points, normals, dist2, o[0], o[1], o[2], h[0], h[1], h[2], 0.5 * grid.max_spacing,
+                        grid.sz, int(reach), *lo, *hi)
     distance = np.sqrt(dist2)
     distance[phi < 0.5] *= -1.0
     _reflect_halos(grid, distance)
@@ -190,10 +212,14 @@ def signed_distance_band(grid: StaggeredGrid, phi: np.ndarray, reach: int = 6) -
 
 
 def enclosed_volume(grid: StaggeredGrid, distance: np.ndarray) -> float:
-    """Volume (m^d) inside phi = 0.5 from the signed distance (m, liquid positive): sum of clamp(1/2 + d/dx, 0, 1) dx^d.
+    """Volume (m^d) inside phi = 0.5 from the signed distance (m, liquid positive): sum of clamp(1/2 + d/h, 0, 1) V_cell.
 
     The cell fraction of a grid-aligned plane at distance d; cells the band did not reach
-    (``+-far``) count 1 or 0.
+    (``+-far``) count 1 or 0. On cubic cells h = dx. On box cells h = h_max, the largest side:
+    a ramp of width h summed down a column of cells of side h_a is exact for a plane normal to
+    that axis whenever h / h_a is a whole number (both kinks of the ramp then fall at the same
+    place between samples), which h_max gives for whole aspect ratios along every axis, where
+    h_min would give a ramp narrower than the coarse cells (off by up to half a cell).
     """
     d = distance[grid.interior()]
-    return float(np.sum(np.clip(0.5 + d / grid.dx, 0.0, 1.0))) * grid.cell_volume
+    return float(np.sum(np.clip(0.5 + d / grid.max_spacing, 0.0, 1.0))) * grid.cell_volume

@@ -30,6 +30,14 @@ are one-sided, docs/method.md section 3).
   own error, and the volume-neutral correction then finds it supported. Refilling only the layer
   under the surface leaves it unsupported below that. Measured by refill depth
   (``verification/interface.py``): docs/notes/zalesak-and-particles.md.
+
+Box cells (sides h_a per axis): every length above "in dx" (the radii, the band, ``gas_margin``,
+``refill_depth``) is in units of the smallest side h_min. They are physical distances to the
+surface measured with the level set in metres (:mod:`.levelset`), and h_min is the finest
+resolution of that surface: a particle of radius 0.5 h_min fits in a cell along every axis,
+and the band 3 h_min deep is as deep as on cubes of side h_min. A cell meets the band if its
+centre is within half its own diagonal, sqrt(sum h_a^2) / 2. ``per_cell`` and ``max_per_cell``
+stay counts per cell. Positions, cells and the RK4 velocities take each axis' own spacing.
 """
 from __future__ import annotations
 
@@ -38,37 +46,40 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..backend import FLOAT, loop_driver, loop_index, particle_kernel, prange
-from ..grid.interpolation import storage_origin, trilinear
+from ..grid.interpolation import inverse_spacing, storage_origin, trilinear
 from ..grid.staggered import FACES, StaggeredGrid
 from .levelset import InterfaceBand, enclosed_volume, signed_distance_band
 
 #: Target particles per band cell by dimension (docs/method.md section 3).
 DEFAULT_PER_CELL = {2: 4, 3: 8}
-#: Radius bounds as fractions of dx (docs/method.md section 3).
+#: Radius bounds as fractions of dx, of the smallest side on box cells (docs/method.md section 3).
 RADIUS_MIN, RADIUS_MAX = 0.1, 0.5
 
 
 # ----------------------------------------------------------------------------- kernels
 @particle_kernel
-def _velocity_at(u, v, w, x, y, z, o, inv_dx, sz):
-    """Velocity (m/s) at (x, y, z) m, each component trilinear from its own faces (o: (3, 3) storage origins)."""
-    ux = trilinear(u, x, y, z, o[0, 0], o[0, 1], o[0, 2], inv_dx, sz)
-    uy = trilinear(v, x, y, z, o[1, 0], o[1, 1], o[1, 2], inv_dx, sz)
+def _velocity_at(u, v, w, x, y, z, o, inv, sz):
+    """Velocity (m/s) at (x, y, z) m, each component trilinear from its own faces.
+
+    o: (3, 3) storage origins of the x-, y- and z-faces; inv: 1 / h_a (1/m) per axis.
+    """
+    ux = trilinear(u, x, y, z, o[0, 0], o[0, 1], o[0, 2], inv[0], inv[1], inv[2], sz)
+    uy = trilinear(v, x, y, z, o[1, 0], o[1, 1], o[1, 2], inv[0], inv[1], inv[2], sz)
     uz = 0.0
     if sz != 0:  # 2D: w = 0 and the particle stays on its plane
-        uz = trilinear(w, x, y, z, o[2, 0], o[2, 1], o[2, 2], inv_dx, sz)
+        uz = trilinear(w, x, y, z, o[2, 0], o[2, 1], o[2, 2], inv[0], inv[1], inv[2], sz)
     return ux, uy, uz
 
 
 @particle_kernel
-def _rk4_particle(pos, n, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz):
+def _rk4_particle(pos, n, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv, sz):
     """One classical RK4 step dt (s) of particle n: velocity at the start, middle (twice) and end (M6)."""
     x, y, z = pos[n, 0], pos[n, 1], pos[n, 2]
     h = 0.5 * dt
-    k1x, k1y, k1z = _velocity_at(u0, v0, w0, x, y, z, o, inv_dx, sz)
-    k2x, k2y, k2z = _velocity_at(um, vm, wm, x + h * k1x, y + h * k1y, z + h * k1z, o, inv_dx, sz)
-    k3x, k3y, k3z = _velocity_at(um, vm, wm, x + h * k2x, y + h * k2y, z + h * k2z, o, inv_dx, sz)
-    k4x, k4y, k4z = _velocity_at(u1, v1, w1, x + dt * k3x, y + dt * k3y, z + dt * k3z, o, inv_dx, sz)
+    k1x, k1y, k1z = _velocity_at(u0, v0, w0, x, y, z, o, inv, sz)
+    k2x, k2y, k2z = _velocity_at(um, vm, wm, x + h * k1x, y + h * k1y, z + h * k1z, o, inv, sz)
+    k3x, k3y, k3z = _velocity_at(um, vm, wm, x + h * k2x, y + h * k2y, z + h * k2z, o, inv, sz)
+    k4x, k4y, k4z = _velocity_at(u1, v1, w1, x + dt * k3x, y + dt * k3y, z + dt * k3z, o, inv, sz)
     sixth = dt / 6.0
     pos[n, 0] = x + sixth * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
     pos[n, 1] = y + sixth * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
@@ -76,17 +87,17 @@ def _rk4_particle(pos, n, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz)
 
 
 @loop_driver
-def _rk4_kernel(pos, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz):
+def _rk4_kernel(pos, u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv, sz):
     """RK4 step of every particle (rows of pos, m) in place."""
     for n in prange(pos.shape[0]):
-        _rk4_particle(pos, loop_index(n), u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv_dx, sz)
+        _rk4_particle(pos, loop_index(n), u0, v0, w0, um, vm, wm, u1, v1, w1, dt, o, inv, sz)
 
 
 @loop_driver
-def _velocity_kernel(pos, u, v, w, out, o, inv_dx, sz):
+def _velocity_kernel(pos, u, v, w, out, o, inv, sz):
     """Interpolated velocity (m/s) at every particle into out (N, 3)."""
     for n in prange(pos.shape[0]):
-        out[n, 0], out[n, 1], out[n, 2] = _velocity_at(u, v, w, pos[n, 0], pos[n, 1], pos[n, 2], o, inv_dx, sz)
+        out[n, 0], out[n, 1], out[n, 2] = _velocity_at(u, v, w, pos[n, 0], pos[n, 1], pos[n, 2], o, inv, sz)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -112,13 +123,13 @@ def velocity_at_points(grid: StaggeredGrid, velocity, points: np.ndarray) -> np.
     pts = np.ascontiguousarray(points, dtype=FLOAT)
     out = np.zeros((pts.shape[0], 3), dtype=FLOAT)
     if pts.shape[0]:
-        _velocity_kernel(pts, u, v, w, out, _face_origins(grid), 1.0 / grid.dx, grid.sz)
+        _velocity_kernel(pts, u, v, w, out, _face_origins(grid), inverse_spacing(grid), grid.sz)
     return out
 
 
 def cells_of(grid: StaggeredGrid, points: np.ndarray) -> np.ndarray:
     """Flat storage index (into a centre array) of the cell holding each point (N, 3) m; -1 outside the interior."""
-    idx = np.floor((points - np.array(grid.origin)) / grid.dx).astype(np.int64)
+    idx = np.floor((points - np.array(grid.origin)) / np.array(grid.spacing)).astype(np.int64)
     if grid.dimension == 2:
         idx[:, 2] = 0
     inside = np.all((idx >= 0) & (idx < np.array(grid.cells)), axis=1)
@@ -193,13 +204,13 @@ class FreeSurfaceParticles:
 
     @property
     def radius_min(self) -> float:
-        """Smallest particle radius (m): 0.1 dx."""
-        return RADIUS_MIN * self.grid.dx
+        """Smallest particle radius (m): 0.1 dx (box cells: 0.1 h_min)."""
+        return RADIUS_MIN * self.grid.min_spacing
 
     @property
     def radius_max(self) -> float:
-        """Largest particle radius (m): 0.5 dx."""
-        return RADIUS_MAX * self.grid.dx
+        """Largest particle radius (m): 0.5 dx (box cells: 0.5 h_min)."""
+        return RADIUS_MAX * self.grid.min_spacing
 
     def distance_band(self, phi: np.ndarray) -> InterfaceBand:
         """Signed distance (m, liquid positive) to phi = 0.5, computed far enough to cover the band."""
@@ -210,9 +221,13 @@ class FreeSurfaceParticles:
         """Sorted flat storage indices of the interior cells that meet r_min <= d <= depth dx (default: the band)."""
         g = self.grid
         depth = float(self.band) if depth is None else float(depth)
-        half_diagonal = 0.5 * np.sqrt(g.dimension) * g.dx  # a cell meets the band if its centre is this close
+        # a cell meets the band if its centre is within half its diagonal of it
+        if g.isotropic:
+            half_diagonal = 0.5 * np.sqrt(g.dimension) * g.dx
+        else:
+            half_diagonal = 0.5 * float(np.sqrt(np.sum(np.square(g.spacing[:g.dimension]))))
         d = band.distance[g.interior()]
-        mask = (d > self.radius_min - half_diagonal) & (d < depth * g.dx + half_diagonal)
+        mask = (d > self.radius_min - half_diagonal) & (d < depth * g.min_spacing + half_diagonal)
         idx = np.argwhere(mask) + np.array(g.halo)
         return np.sort(np.ravel_multi_index(tuple(idx.T), g.shape())) if idx.size else np.zeros(0, np.int64)
 
@@ -242,7 +257,7 @@ class FreeSurfaceParticles:
         vm = v0 if velocity_mid is None else _check_faces(g, velocity_mid)
         v1 = v0 if velocity_end is None else _check_faces(g, velocity_end)
         self.positions = np.ascontiguousarray(self.positions, dtype=FLOAT)
-        _rk4_kernel(self.positions, *v0, *vm, *v1, float(dt), _face_origins(g), 1.0 / g.dx, g.sz)
+        _rk4_kernel(self.positions, *v0, *vm, *v1, float(dt), _face_origins(g), inverse_spacing(g), g.sz)
 
     def redistribute(self, phi: np.ndarray) -> RedistributionReport:
         """Delete particles out of the band, in the gas beyond their radius or in over-full cells; refill the band.
@@ -254,8 +269,8 @@ class FreeSurfaceParticles:
         report = RedistributionReport()
         d = band.at(g, self.positions)
         flat = cells_of(g, self.positions)
-        deep = d > self.band * g.dx
-        gas = (d < -self.radius - self.gas_margin * g.dx) | (flat < 0)
+        deep = d > self.band * g.min_spacing
+        gas = (d < -self.radius - self.gas_margin * g.min_spacing) | (flat < 0)
         report.deleted_deep, report.deleted_gas = int(np.sum(deep & ~gas)), int(np.sum(gas))
         keep = ~(deep | gas)
         # radii follow the surface of the particles still in the liquid; an escaped one keeps its
@@ -287,7 +302,7 @@ class FreeSurfaceParticles:
         deficit = np.maximum(self.per_cell - self.counts_in(cells), 0)
         origin, halo = np.array(g.origin), np.array(g.halo)
         new_pos, new_r = [], []
-        lo_band, hi_band = self.radius_min, depth * g.dx
+        lo_band, hi_band = self.radius_min, depth * g.min_spacing
         for _ in range(tries):
             need = deficit > 0
             if not need.any():
@@ -297,7 +312,7 @@ class FreeSurfaceParticles:
             offset = self.rng.random((cell_ids.size, 3))
             if g.dimension == 2:
                 offset[:, 2] = 0.5  # the cell-centre plane
-            pos = origin + (ijk + offset) * g.dx
+            pos = origin + (ijk + offset) * np.array(g.spacing)
             d = band.at(g, pos)
             ok = (d >= lo_band) & (d <= hi_band)
             ids = cell_ids[ok]

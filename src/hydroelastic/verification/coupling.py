@@ -25,13 +25,19 @@ from .coupling_setup import G, rigid_body, tank
 # --- buoyancy ------------------------------------------------------------------------------------
 
 
-def held_body_forces(dimension: int, cells_across: int, steps: int) -> dict:
-    """A held rigid disk (2D) or sphere (3D) of radius 0.25 L / 2 submerged in a tank of side L: forces (N or N/m)."""
+def held_body_forces(dimension: int, cells_across: int, steps: int, aspect: int = 1) -> dict:
+    """A held rigid disk (2D) or sphere (3D) of radius 0.25 L / 2 submerged in a tank of side L: forces (N or N/m).
+
+    ``cells_across`` counts the cells up the vertical axis; ``aspect``: the horizontal cells are
+    that many times as wide (box cells; 1: cubes). The body's particle spacing follows the
+    smallest side.
+    """
     length = 0.4 if dimension == 2 else 0.3
     dx = length / cells_across
     radius = 0.05 if dimension == 2 else 0.08
     centre = [0.5 * length] * (dimension - 1) + [0.4 * length]
-    model = tank([length] * dimension, dx, water_level=0.8 * length)
+    sizes = dx if aspect == 1 else [aspect * dx] * (dimension - 1) + [dx]
+    model = tank([length] * dimension, sizes, water_level=0.8 * length)
     spacing = (0.6 if dimension == 2 else 0.8) * dx
     if dimension == 2:
         pos, vol = shapes.circle(centre, radius, spacing)

@@ -25,12 +25,17 @@ AIR_INCOMPRESSIBLE = PhaseProperties(1.2, 1.8e-5)
 G = 9.81
 
 
-def tank(lengths, dx: float, water_level: float | None, gravity: bool = True, compressible: bool = True,
+def tank(lengths, dx, water_level: float | None, gravity: bool = True, compressible: bool = True,
          open_top: bool = False, numerics: Numerics | None = None) -> Model:
-    """A Model of a tank (lengths m, 2 or 3 of them) filled with water to ``water_level`` m (None: all water)."""
+    """A Model of a tank (lengths m, 2 or 3 of them) filled with water to ``water_level`` m (None: all water).
+
+    ``dx``: the cell size (m), or one per axis (box cells).
+    """
     d = len(lengths)
-    cells = tuple(int(round(length / dx)) for length in lengths)
-    grid = StaggeredGrid(cells, dx, dimension=d)
+    sizes = [float(dx)] * d if np.ndim(dx) == 0 else [float(h) for h in dx]
+    cells = tuple(int(round(length / h)) for length, h in zip(lengths, sizes))
+    grid = StaggeredGrid(cells, dx if np.ndim(dx) == 0 else sizes, dimension=d)
+    dx = sizes[d - 1]  # the water's cell fractions run up the vertical axis
     walls = [(Wall(slip=True), Wall(slip=True)) for _ in range(3)]
     if open_top:
         walls[d - 1] = (Wall(slip=True), Outflow(pressure=0.0))
