@@ -297,3 +297,50 @@ def test_a_held_body_on_box_cells_feels_archimedes_as_on_cubes(dim, cells, steps
     assert up / box["buoyancy"] == pytest.approx(1.0, abs=0.01)
     assert up / box["surface"][-1] == pytest.approx(1.0, abs=0.01)
     assert abs(up / box["buoyancy"] - cube["force"][-1] / cube["buoyancy"]) < off_cubic
+
+
+def test_zalesaks_disk_with_particles_on_box_cells_lies_between_its_cubic_grids():
+    """One revolution of Zalesak's disk on 50 x 100 cells (2:1) with the free-surface particles (M2 with
+    conserve="enclosed", the verification driver's default): the area within the issue's 2 % (measured
+    0.93 %), a shape error below that of the cubic grid of the coarse side, 50^2 with particles (measured
+    0.0453 against 0.0614; cubes of the fine side, 100^2, give 0.0143), and no larger than without
+    particles on the same cells (measured 0.0481): particles sized in h_min do not spoil the surface."""
+    from hydroelastic.verification.interface import ZALESAK, run_case
+    box = run_case(ZALESAK, 100, True, aspect=2)
+    plain = run_case(ZALESAK, 100, False, aspect=2)
+    coarse = run_case(ZALESAK, 50, True)
+    assert not box["grid"].isotropic and box["particles"].count > 0
+    assert abs(box["area"] / ZALESAK.area - 1.0) <= 0.02
+    assert box["shape_error"] < coarse["shape_error"]
+    assert box["shape_error"] <= plain["shape_error"]
+
+
+def _dam_break_fronts(dx: str) -> list[float]:
+    """Surge front x / a of the case file's dam break with free-surface particles at T = 1.5, 2, 2.5, 3."""
+    from hydroelastic.cases.builder import build_model
+    from hydroelastic.io.probes import Probe
+    a = 0.05715
+    scale = np.sqrt(2 * 9.81 / a)
+    case = load_case("dam-break", [f"grid.dx={dx}", "numerics.free_surface_particles=true"])
+    model = build_model(case)
+    probe = Probe("front", "liquid_front", (0.0, 0.001))
+    fronts = []
+    for target in (1.5, 2.0, 2.5, 3.0):
+        while model.time * scale < target - 1e-9:
+            dt = model.stable_dt(case.time.cfl, case.time.max_dt, case.time.gas_cfl)
+            model.step(min(dt, target / scale - model.time))
+        fronts.append(probe.measure(model) / a)
+    assert model.particles.count > 0
+    return fronts
+
+
+def test_the_dam_break_with_particles_on_box_cells_runs_between_its_cubic_grids():
+    """The case file's dam break with free-surface particles on a / 10 x a / 20 cells and on a / 20 x a / 10:
+    the surge front at T = 1.5 ... 3 lies between the fronts of the cubic a / 10 and a / 20 runs (measured
+    1.979, 2.567, 3.226, 3.948 and 1.956, 2.541, 3.196, 3.908 between 1.935, 2.515, 3.167, 3.868 and 1.998,
+    2.589, 3.256, 3.987)."""
+    a = 0.05715
+    coarse, fine = _dam_break_fronts(f"{a / 10!r}"), _dam_break_fronts(f"{a / 20!r}")
+    for dx in (f"[{a / 10!r}, {a / 20!r}]", f"[{a / 20!r}, {a / 10!r}]"):
+        for low, got, high in zip(coarse, _dam_break_fronts(dx), fine):
+            assert low <= got <= high

@@ -130,14 +130,14 @@ VORTEX = Flow("single-vortex", _vortex_stream, 8.0, _circle_distance, np.pi * 0.
 # ----------------------------------------------------------------------------- driver
 def face_velocity(grid: StaggeredGrid, flow: Flow, t: float) -> list[np.ndarray]:
     """Face velocities (m/s) on the whole storage arrays (halos too) from corner differences of psi at t (s)."""
-    dx = grid.dx
+    hx, hy = grid.spacing[0], grid.spacing[1]
     xc, yc, _ = grid.coordinates(CENTRE)
-    x_lo, y_lo = xc - 0.5 * dx, yc - 0.5 * dx  # cell corners: low corner of each storage cell, plus one
-    xn = np.append(x_lo, x_lo[-1] + dx)
-    yn = np.append(y_lo, y_lo[-1] + dx)
+    x_lo, y_lo = xc - 0.5 * hx, yc - 0.5 * hy  # cell corners: low corner of each storage cell, plus one
+    xn = np.append(x_lo, x_lo[-1] + hx)
+    yn = np.append(y_lo, y_lo[-1] + hy)
     psi = flow.stream(xn[:, None], yn[None, :], t)
-    u = ((psi[:, 1:] - psi[:, :-1]) / dx)[:, :, None]        # x-faces: (nx + 2g + 1, ny + 2g)
-    v = (-(psi[1:, :] - psi[:-1, :]) / dx)[:, :, None]       # y-faces: (nx + 2g, ny + 2g + 1)
+    u = ((psi[:, 1:] - psi[:, :-1]) / hy)[:, :, None]        # x-faces: (nx + 2g + 1, ny + 2g)
+    v = (-(psi[1:, :] - psi[:-1, :]) / hx)[:, :, None]       # y-faces: (nx + 2g, ny + 2g + 1)
     w = grid.zeros("z-face")
     return [np.ascontiguousarray(u, dtype=FLOAT), np.ascontiguousarray(v, dtype=FLOAT), w]
 
@@ -145,8 +145,8 @@ def face_velocity(grid: StaggeredGrid, flow: Flow, t: float) -> list[np.ndarray]
 def sample_points(grid: StaggeredGrid, sub: int = SUB) -> tuple[np.ndarray, np.ndarray]:
     """x, y (m) of sub x sub points per interior cell, flattened."""
     n = grid.cells
-    xs = grid.origin[0] + (np.arange(n[0] * sub) + 0.5) * grid.dx / sub
-    ys = grid.origin[1] + (np.arange(n[1] * sub) + 0.5) * grid.dx / sub
+    xs = grid.origin[0] + (np.arange(n[0] * sub) + 0.5) * grid.spacing[0] / sub
+    ys = grid.origin[1] + (np.arange(n[1] * sub) + 0.5) * grid.spacing[1] / sub
     x, y = np.meshgrid(xs, ys, indexing="ij")
     return x.ravel(), y.ravel()
 
@@ -170,9 +170,9 @@ def initial_phi(grid: StaggeredGrid, flow: Flow, profile: str = INITIAL_PROFILE,
 def shape_metrics(grid: StaggeredGrid, phi: np.ndarray, flow: Flow) -> tuple[float, float]:
     """Area (m^2) inside phi >= 1/2 and area (m^2) of its symmetric difference with the exact shape."""
     x, y = sample_points(grid)
-    pts = np.stack([x, y, np.full_like(x, grid.origin[2] + 0.5 * grid.dx)], axis=1)
+    pts = np.stack([x, y, np.full_like(x, grid.origin[2] + 0.5 * grid.spacing[2])], axis=1)
     inside = interpolate_centres(grid, phi, pts) >= 0.5
-    cell = (grid.dx / SUB) ** 2
+    cell = (grid.dx / SUB) ** 2 if grid.isotropic else (grid.spacing[0] / SUB) * (grid.spacing[1] / SUB)
     return float(np.sum(inside)) * cell, float(np.sum(inside ^ flow.shape(x, y))) * cell
 
 
@@ -224,8 +224,12 @@ def kinematic_model(grid: StaggeredGrid, phi: np.ndarray, flow: Callable, scheme
 
 def run_case(flow: Flow, n: int, particles: bool, sharpen: str | None = None, method: str = "distance",
              seed: int = 0, fraction: float = 1.0, scheme: str = "cip", conserve: str | None = CONSERVE,
-             gas_margin: float = 0.0) -> dict:
+             gas_margin: float = 0.0, aspect: int = 1, profile: str | None = None) -> dict:
     """Advect phi (and the particles) over ``fraction`` of a period on n x n cells; returns phi, particles, timings.
+
+    ``aspect``: box cells that many times as wide as tall (n / aspect x n cells; 1: cubes).
+    ``profile``: the initial phi (:func:`initial_phi`); by default INITIAL_PROFILE on cubes and
+    ``"fraction"`` on box cells (the ramp takes one cell size).
 
     The Model's step in kinematic mode (:func:`kinematic_model`). ``scheme``: ``"cip"`` (M3, clipped)
     or ``"thinc"`` (THINC/WLIC in flux form, ``fluid.thinc``; grad is then the central gradient of
@@ -236,18 +240,23 @@ def run_case(flow: Flow, n: int, particles: bool, sharpen: str | None = None, me
     """
     if sharpen not in (None, "tangent"):
         raise ValueError(f"unknown sharpen {sharpen!r}; known: None, 'tangent'")
-    grid = StaggeredGrid((n, n, 1), 1.0 / n, dimension=2)
+    if aspect == 1:
+        grid = StaggeredGrid((n, n, 1), 1.0 / n, dimension=2)
+    else:
+        grid = StaggeredGrid((n // aspect, n, 1), (1.0 / (n // aspect), 1.0 / n), dimension=2)
+    if profile is None:
+        profile = INITIAL_PROFILE if grid.isotropic else "fraction"
     # the fastest face speed fixes one dt for the whole run, with a whole number of steps in T
     probe = face_velocity(grid, flow, 0.0)
     speed = max(float(np.max(np.abs(probe[0]))), float(np.max(np.abs(probe[1]))))
-    steps = int(np.ceil(flow.period * speed / (CFL * grid.dx)))
+    steps = int(np.ceil(flow.period * speed / (CFL * grid.min_spacing)))
     dt = flow.period / steps
     steady = flow is ZALESAK
 
     def faces(step, dt, at):
         return probe if steady else face_velocity(grid, flow, step * dt + at * dt)
 
-    model = kinematic_model(grid, initial_phi(grid, flow), faces, scheme=scheme, particles=particles, seed=seed,
+    model = kinematic_model(grid, initial_phi(grid, flow, profile), faces, scheme=scheme, particles=particles, seed=seed,
                             conserve=conserve)
     if sharpen == "tangent" and scheme != "thinc":
         model.phi_scheme = TangentCIP()
