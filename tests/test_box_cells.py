@@ -1,5 +1,5 @@
-"""Cells longer than they are tall (issue 24): the grid, the case file's per-axis grid.dx, CIP, THINC and
-the time step on box cells.
+"""Cells longer than they are tall (issue 24): the grid, the case file's per-axis grid.dx, CIP, THINC,
+the time step, the bodies' grid coupling and the free-surface particles on box cells.
 
 Each operator is checked against what it must give on any cell shape: an exact translation, a
 convergence order, an exact weight, each limit's own formula. The viscous stress and the eddy
