@@ -176,6 +176,20 @@ def test_the_cfl_limit_takes_each_component_on_its_own_axis():
     assert limits["viscous"] == pytest.approx(0.8 / (2 * nu * (1 / 0.04 ** 2 + 1 / 0.01 ** 2)))
 
 
+def test_the_gravity_wave_limit_takes_the_cell_across_gravity():
+    """cfl sqrt(h / g) with h the shortest surface wave the grid carries: on a flume's 0.04 m x 0.01 m cells
+    under vertical gravity the horizontal 0.04 m; with gravity along x the 0.01 m side; on cubes dx."""
+    g = StaggeredGrid((10, 10), (0.04, 0.01))
+    vel = [g.zeros(f) for f in FACES]
+    still = np.zeros(g.shape(CENTRE)), np.zeros(g.shape(CENTRE)), np.ones(g.shape(CENTRE))
+    for gravity, h in (((0.0, -9.81), 0.04), ((9.81, 0.0), 0.01), ((-9.81 * 0.6, -9.81 * 0.8), 0.01 / 0.6)):  # y is 0.6 (sine) across g
+        limits = step_limits(g, vel, *still, gravity, 0.25, 1.0)
+        assert limits["gravity_wave"] == pytest.approx(0.25 * np.sqrt(h / 9.81))
+    cube = StaggeredGrid((10, 10), 0.02)
+    limits = step_limits(cube, [cube.zeros(f) for f in FACES], *still, (0.0, -9.81), 0.25, 1.0)
+    assert limits["gravity_wave"] == 0.25 * np.sqrt(0.02 / 9.81)
+
+
 # --------------------------------------------------------------------------------------- verification problems on 2:1 cells
 def test_the_lid_driven_cavity_on_box_cells_meets_ghia_as_on_cubes():
     """Re 100, 32 cells along x and 64 along y (2:1), to steady state: the centreline profiles within the

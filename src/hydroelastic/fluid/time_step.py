@@ -7,6 +7,8 @@ faces next to a cell at least half liquid or solid, ``gas_cfl`` on the faces of 
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..grid.staggered import FACES, StaggeredGrid
@@ -57,7 +59,7 @@ def step_limits(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: n
     ``gas_cfl`` (None: ``cfl``) dx / u on every face; with one number for both, the second binds only
     where the fastest face is in pure gas. On box cells each component's CFL number is taken on its
     own axis' spacing, the viscous limit is 0.8 / (2 nu sum_a 1 / h_a^2) and the gravity wave's
-    length the smallest side.
+    length the smallest side across gravity (:func:`surface_wave_cell`).
     """
     limits = dict.fromkeys(LIMITS, np.inf)
     limits["max_dt"] = max_dt
@@ -78,8 +80,28 @@ def step_limits(grid: StaggeredGrid, velocity, phi_gas: np.ndarray, viscosity: n
             limits["viscous"] = 0.8 / (2 * nu * sum(1.0 / (s * s) for s in grid.spacing[:grid.dimension]))
     gmag = float(np.linalg.norm(gravity))
     if gmag > 0:
-        limits["gravity_wave"] = cfl * np.sqrt(h / gmag)
+        limits["gravity_wave"] = cfl * np.sqrt(surface_wave_cell(grid, gravity) / gmag)
     return limits
+
+
+def surface_wave_cell(grid: StaggeredGrid, gravity) -> float:
+    """The length (m) of the shortest gravity wave the grid carries, for the gravity-wave limit.
+
+    A gravity wave runs along the free surface, across gravity: on cubic cells its shortest length is
+    the cell size; on box cells it is the smallest side across gravity (h_a over the sine of axis a's
+    angle to g, the axes along g left out), so a flume of 0.04 m x 0.01 m cells under vertical gravity
+    gets 0.04 m, not the 0.01 m of its vertical side (its vertical motion is held by the CFL limits).
+    """
+    if grid.isotropic:
+        return grid.min_spacing
+    g = np.asarray(gravity, dtype=float)[:grid.dimension]
+    g2 = float(g @ g)
+    best = np.inf
+    for a in range(grid.dimension):
+        across = 1.0 - g[a] * g[a] / g2  # sin^2 of the angle between axis a and g
+        if across > 1e-12:
+            best = min(best, grid.spacing[a] / math.sqrt(across))
+    return best if math.isfinite(best) else grid.min_spacing
 
 
 def limiting(limits: dict[str, float]) -> str:
