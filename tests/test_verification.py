@@ -40,20 +40,17 @@ KNOWN_FAILING = {
     ("cylinder-slamming", "R20_compressible_mlm_max_deviation"):
         "issue 5: the same oscillation, -29 % from the modified Logvinovich model at s/R = 0.13 (25 %); "
         "the incompressible gas is within 19 % at R/dx = 20",
-    # issue 24: the quick tank has 40 cells per wavelength and 2.4 per wave height (cubic cells); the
-    # wave loses height at first order in dx to the interface's momentum transport (docs/notes/wave-tank.md)
-    ("wave-propagation", "40_per_wavelength_height_error_max"):
-        "issue 24: 53 % low at 4 wavelengths past the generation zone (target 3 %); 16-21 % at 80 cells per "
-        "wavelength, the loss per wavelength halving with dx",
-    ("wave-propagation", "40_per_wavelength_period_error_max"):
-        "issue 24: 1.2 % at the farthest gauge (target 1 %), within 0.3 % at 80 cells per wavelength",
-    ("wave-propagation", "40_per_wavelength_second_harmonic_error"):
-        "issue 24: the damped wave's second harmonic is 59 % off the theory's (target 15 %)",
-    ("wave-propagation", "40_per_wavelength_volume_balance"):
-        "issue 24: the clip of phi adds 0.9 % of the liquid over 18 s at 2.4 cells per height (target 0.5 %); "
-        "0.04 % at 80 cells per wavelength",
-    ("wave-current", "40_per_wavelength_height_error_max"):
-        "issue 24: the same loss of height on the current: 41 % (target 5 %)",
+    # issue 24: the quick tank has 20 cells per wavelength and 6 per wave height (cells 5:1); the wave loses
+    # height at first order in the vertical cell size to the interface's momentum transport
+    # (docs/notes/wave-tank.md); the targets are set at 40 cells per wavelength and 12 per height
+    ("wave-propagation", "20_per_wavelength_height_error_max"):
+        "issue 24: 32 % low at 4 wavelengths past the generation zone (target 3 %)",
+    ("wave-propagation", "20_per_wavelength_period_error_max"):
+        "issue 24: 1.08 % at the farthest gauge (target 1 %), within 0.1 % at the others",
+    ("wave-propagation", "20_per_wavelength_second_harmonic_error"):
+        "issue 24: the damped wave's second harmonic is 32 % off the theory's (target 15 %)",
+    ("wave-current", "20_per_wavelength_height_error_max"):
+        "issue 24: the same loss of height on the current: 31 % (target 5 %)",
 }
 
 

@@ -3,7 +3,8 @@
 The tank of ``cases/wave-tank.toml`` (lambda = 2 m, H = 0.12 m, depth 1 m, Fenton's stream-function wave)
 with a generation zone of one wavelength at x = 0 and an absorption zone at the far end; gauges 1, 2, 3 and
 4 wavelengths past the generation zone, and one a quarter wavelength past the second for the two-gauge
-separation. The tolerances are the wave-tank issue's: heights within 3 % of the target, periods within 1 %,
+separation; cells five times longer than tall (:data:`ASPECT`). The tolerances are the wave-tank issue's,
+at 40 cells per wavelength (12 per height): heights within 3 % of the target, periods within 1 %,
 the second harmonic within 15 % of the theory's, the reflection coefficient at most 5 %, the liquid volume
 within 0.5 % with the zones' exchange accounted.
 """
@@ -31,6 +32,12 @@ REFLECTION_TOL, VOLUME_TOL = 0.05, 0.005
 #: quick runs end when the wave has run five periods at the farthest gauge (about 11 s to arrive); the
 #: full runs last 20 periods (the issue's volume check)
 QUICK_END, FULL_PERIODS = 18.0, 20
+#: the cells are five times longer than tall: 40 per wavelength are then 12 per wave height, the issue's
+#: "at least 10 per height" (the height, not the length, is what the surface needs: docs/notes/wave-tank.md)
+ASPECT = 5.0
+#: cells per wavelength: the quick runs', and the full runs' where the targets hold (with 20 and 80 beside
+#: them for the loss of height against resolution)
+QUICK_CELLS, TARGET_CELLS, FULL_CELLS = 20, 40, (20, 40, 80)
 
 
 def _case(cells_per_wavelength: int, end: float, *, current: float = 0.0, across: int = 0,
@@ -74,7 +81,7 @@ def _case(cells_per_wavelength: int, end: float, *, current: float = 0.0, across
 
 
 def _run(cells_per_wavelength: int, end: float, *, current: float = 0.0, across: int = 0,
-         absorption: float = ABSORPTION, aspect: float = 1.0) -> tuple[dict, dict]:
+         absorption: float = ABSORPTION, aspect: float = ASPECT) -> tuple[dict, dict]:
     """(series, summary) of one tank run; cached, so problems that share a run make it once per process."""
     return _cached_run(int(cells_per_wavelength), float(end), float(current), int(across), float(absorption),
                        float(aspect))
@@ -162,10 +169,20 @@ def wave_propagation(quick: bool) -> VerificationResult:
     wave = _wave()
     end = _end(quick, wave)
     decays = []
-    for n in ((40,) if quick else (40, 80, 160)):
+    for n in ((QUICK_CELLS,) if quick else FULL_CELLS):
         series, summary = _run(n, end)
         heights, measured = _heights(series, wave)
         tag = f"{n}_per_wavelength"
+        decay = _decay(heights)
+        decays.append(decay)
+        result.notes.append(f"lambda / {n} ({n * HEIGHT / LENGTH * ASPECT:.3g} cells per H): H / H_target = "
+                            f"{', '.join(f'{h / HEIGHT:.3f}' for h in heights)} at "
+                            f"{', '.join(f'{p:g}' for p in PAST)} lambda; decay {100 * decay:.2f} % per wavelength")
+        result.data.setdefault("runs", []).append({"label": f"lambda / {n} (cells {LENGTH / n:.4g} x "
+                                                            f"{LENGTH / n / ASPECT:.4g} m)",
+                                                   "heights": heights.tolist()})
+        if n != (QUICK_CELLS if quick else TARGET_CELLS):
+            continue  # the issue's targets hold at 40 cells per wavelength; the others give the decay
         result.metrics[f"{tag}_height_error_max"] = Metric(
             float(np.max(np.abs(heights / HEIGHT - 1))), 0.0, HEIGHT_TOL, note="max |H / H_target - 1| at 1-4 lambda")
         result.metrics[f"{tag}_period_error_max"] = Metric(
@@ -177,12 +194,6 @@ def wave_propagation(quick: bool) -> VerificationResult:
             float(abs(amplitudes[1] / second - 1)), 0.0, HARMONIC_TOL,
             note=f"second harmonic at 1 lambda past the zone against the theory's {second:.4g} m")
         _volume_metric(result, tag, series, summary, end)
-        decay = _decay(heights)
-        decays.append(decay)
-        result.notes.append(f"lambda / {n}: H / H_target = {', '.join(f'{h / HEIGHT:.3f}' for h in heights)} at "
-                            f"{', '.join(f'{p:g}' for p in PAST)} lambda; decay {100 * decay:.2f} % per wavelength")
-        result.data.setdefault("runs", []).append({"label": f"lambda / {n} (dx = {LENGTH / n:.4g} m)",
-                                                   "heights": heights.tolist()})
     if len(decays) > 1:
         result.metrics["decay_ratio_with_refinement"] = Metric(
             float(max(b / a for a, b in zip(decays, decays[1:]))), 0.0, (-1.0, 1.0), kind="range",
@@ -198,7 +209,7 @@ def wave_reflection(quick: bool) -> VerificationResult:
     result = VerificationResult("wave-reflection")
     wave = _wave()
     end = _end(quick, wave)
-    plan = [(40, ABSORPTION)] if quick else [(80, 1.0), (80, 1.5), (80, 2.0)]
+    plan = [(QUICK_CELLS, ABSORPTION)] if quick else [(TARGET_CELLS, z) for z in (1.0, 1.5, 2.0)]
     for n, zone in plan:
         series, _ = _run(n, end, absorption=zone)
         a, b = (f"eta_{p:g}" for p in PAIR)
@@ -215,7 +226,7 @@ def wave_current(quick: bool) -> VerificationResult:
     """Period at the gauges within 1 % of lambda / (c + U), height within 5 %, volume balance within 0.5 %."""
     result = VerificationResult("wave-current")
     wave = _wave(CURRENT)
-    n = 40 if quick else 80
+    n = QUICK_CELLS if quick else TARGET_CELLS
     end = 10.0 if quick else 20 * wave.absolute_period + 8.0
     series, summary = _run(n, end, current=CURRENT)
     heights, periods = _heights(series, wave)
