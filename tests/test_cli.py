@@ -244,6 +244,32 @@ def test_verify_crash_counts_as_failure(capsys, fake_problems, tmp_path):
     assert result["passed"] is False and "solver exploded" in result["error"]
 
 
+def test_an_interrupt_inside_a_problem_stops_verify(capsys, fake_problems, tmp_path):
+    """A signal turns into the simulation's Interrupted inside a problem's run (run_case stops cleanly): verify
+    stops there with exit 3, prints the problems done so far, runs none after it and writes no JSON."""
+    from hydroelastic.simulation import Interrupted
+    ran = []
+
+    def stopped(quick):
+        raise Interrupted("stopped at step 12, t = 0.1 s", None)
+
+    def after(quick):
+        ran.append("after")
+        raise AssertionError("must not run")
+
+    import hydroelastic.verification.base as base
+    base.PROBLEMS["fake-stopped"] = Problem(name="fake-stopped", summary="interrupted", run=stopped)
+    base.PROBLEMS["fake-after"] = Problem(name="fake-after", summary="never runs", run=after)
+    try:
+        code = main(["verify", "fake-pass", "fake-stopped", "fake-after", "--json", str(tmp_path / "v.json")])
+    finally:
+        del base.PROBLEMS["fake-stopped"], base.PROBLEMS["fake-after"]
+    captured = capsys.readouterr()
+    assert code == 3 and ran == []
+    assert "fake-stopped interrupted (stopped at step 12" in captured.err
+    assert "fake-pass" in captured.out and not (tmp_path / "v.json").exists()
+
+
 def test_verify_prints_a_problems_progress_and_then_silences_it(capsys, monkeypatch):
     from hydroelastic.verification import progress
 

@@ -436,6 +436,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         if why is not None:
             _error(f"{option}: cannot write in {folder}: {why}")
             return EXIT_INPUT
+    from hydroelastic.simulation import Interrupted
     results, errors = [], {}
     for name in names:
         start = time.perf_counter()
@@ -445,6 +446,14 @@ def cmd_verify(args: argparse.Namespace) -> int:
             result = PROBLEMS[name].run(args.quick)
         except KeyboardInterrupt:
             raise
+        except Interrupted as exc:
+            # Ctrl-C or SIGTERM reached a run inside the problem, which stopped it cleanly: that stops
+            # verify too (not only that run, with the next problem starting), with the table so far
+            print(f"verify: {name} interrupted ({exc})", file=sys.stderr, flush=True)
+            if results:
+                _print_table(_rows(results, errors))
+            print("interrupted: the problems after it did not run; no JSON written", file=sys.stderr)
+            return EXIT_INTERRUPTED
         except Exception as exc:  # a crashing problem fails verification; the others still run
             if os.environ.get("HYDROELASTIC_DEBUG"):
                 traceback.print_exc()
