@@ -53,6 +53,7 @@ def case_dict(cells_per_axis, dimension, dx=1e-3):
         for face in ("z_low", "z_high"):
             data["boundaries"][face] = {"type": "wall", "slip": True}
     data["probes"] = []  # the dam-break probes are 2D points; none are needed here
+    data["references"] = []  # the case's reference curve belongs to its "front" probe, gone with the probes
     return data
 
 
