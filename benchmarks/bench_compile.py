@@ -11,7 +11,14 @@ it calls is counted with them), the number of compiles, the functions compiled m
 
 ``--src`` runs the code of another checkout (put first on ``PYTHONPATH``); several of them
 alternate, round after round, so that an A/B comparison sees the same machine load. Results
-are written to benchmarks/results/compile_<case>.json.
+are written to benchmarks/results/compile_<case>.json (or ``--json PATH``).
+
+    python benchmarks/bench_compile.py --smoke --json out.json      # warm cache, tiny dam break
+
+``--smoke`` runs the same child once, but on the kernels already in Numba's cache (no empty
+``NUMBA_CACHE_DIR``; those loaded from it are not compiles and are not counted), on the built-in
+dam-break case on 24 x 12 cells to 10 ms (``--case``, ``--end``, ``--src`` and ``--rounds`` are
+ignored): it checks that the script works, its numbers mean nothing.
 """
 from __future__ import annotations
 
@@ -48,30 +55,35 @@ class Listener(event.Listener):
 
 event.register("numba:compile", Listener())
 case_name, end, out = sys.argv[1], sys.argv[2], sys.argv[3]
+extra = json.loads(sys.argv[4]) if len(sys.argv) > 4 else []
 t0 = time.perf_counter()
 import hydroelastic
 from hydroelastic.config.loader import load_case
 from pathlib import Path
 from hydroelastic.simulation import run_case
-case = load_case(case_name, [f"time.end={end}", "output.figures=false"])
+case = load_case(case_name, [f"time.end={end}", "output.figures=false", *extra])
 run_case(case, Path(out), progress=False)
 wall = time.perf_counter() - t0
 print(json.dumps({"wall_s": wall, "own_s": own, "compiles": count, "package": hydroelastic.__file__}))
 """
 
 
-def run_once(case: str, end: float, src: str | None) -> dict:
-    """One run from an empty cache; returns the child's JSON plus the summary numbers."""
+def run_once(case: str, end: float, src: str | None, overrides: list[str] = (), empty_cache: bool = True) -> dict:
+    """One run from an empty cache (``empty_cache=False``: Numba's own cache); returns the child's
+    JSON plus the summary numbers."""
     with tempfile.TemporaryDirectory(prefix="bench-compile-") as tmp:
-        env = dict(os.environ, NUMBA_CACHE_DIR=str(Path(tmp) / "cache"), MPLBACKEND="Agg")
+        env = dict(os.environ, MPLBACKEND="Agg")
+        if empty_cache:
+            env["NUMBA_CACHE_DIR"] = str(Path(tmp) / "cache")
         if src:
             env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-        proc = subprocess.run([sys.executable, "-c", _CHILD, case, repr(end), str(Path(tmp) / "run")],
-                              env=env, capture_output=True, text=True, check=False)
+        proc = subprocess.run([sys.executable, "-c", _CHILD, case, repr(end), str(Path(tmp) / "run"),
+                               json.dumps(list(overrides))], env=env, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         sys.exit(f"the run failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}")
     result = json.loads(proc.stdout.strip().splitlines()[-1])
     result["src"] = src
+    result["empty_cache"] = empty_cache
     result["compile_s"] = sum(result["own_s"].values())
     result["n_compiles"] = sum(result["compiles"].values())
     return result
@@ -87,13 +99,19 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=1, help="runs per --src, alternated (default 1)")
     parser.add_argument("--top", type=int, default=12, help="slowest functions to list (default 12)")
     parser.add_argument("--json", type=Path, default=None, help="results file (default benchmarks/results/)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="one run on Numba's warm cache, dam-break on 24 x 12 cells to 10 ms (for the tests)")
     args = parser.parse_args()
 
     sources = args.src or [None]
+    overrides = []
+    if args.smoke:
+        args.case, args.end, sources, args.rounds = "dam-break", 0.01, [None], 1
+        overrides = ["grid.dx=0.0142875"]  # a / 4: 24 x 12 cells
     runs = []
     for r in range(args.rounds):
         for src in sources:
-            res = run_once(args.case, args.end, src)
+            res = run_once(args.case, args.end, src, overrides, empty_cache=not args.smoke)
             runs.append(res)
             print(f"round {r + 1}  {res['package'].rsplit('/hydroelastic/', 1)[0]}: wall {res['wall_s']:.1f} s, "
                   f"compile {res['compile_s']:.1f} s in {res['n_compiles']} compiles of "
@@ -108,7 +126,8 @@ def main() -> None:
         print(f"  {s:6.1f}  {name}")
     out = args.json or RESULTS / f"compile_{args.case}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"case": args.case, "end_s": args.end, "runs": runs}, indent=1))
+    out.write_text(json.dumps({"case": args.case, "end_s": args.end, "smoke": args.smoke, "overrides": overrides,
+                               "runs": runs}, indent=1))
     print(f"wrote {out}")
 
 

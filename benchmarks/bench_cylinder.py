@@ -9,8 +9,13 @@ pressure, interface (free-surface particles), solid sub-steps, coupling (phi_3, 
 
     python benchmarks/bench_cylinder.py                       # quick preset, its own 0.05 s
     python benchmarks/bench_cylinder.py --paper --end 0.1     # the issue's benchmark (long)
+    python benchmarks/bench_cylinder.py --smoke --json out.json   # 100 x 75 cells to 2 ms (for the tests)
 
-Results are written to benchmarks/results/cylinder_<preset>.json.
+Results are written to benchmarks/results/cylinder_<preset>.json (or ``--json PATH``).
+
+``--smoke`` runs the quick preset on a 12 mm grid (100 x 75 cells, the ring's ~700 particles as
+they are) to t = 2 ms, just past the first contact (``--paper`` and ``--end`` are ignored; default
+file cylinder_smoke.json): it checks that the script works, its numbers mean nothing.
 """
 from __future__ import annotations
 
@@ -31,14 +36,20 @@ def main() -> None:
     parser.add_argument("--paper", action="store_true", help="the paper preset (400 x 300, 1,809 particles)")
     parser.add_argument("--end", type=float, default=None, help="physical end time (s); default the preset's")
     parser.add_argument("--out", type=Path, default=None, help="run directory (default: a temporary one)")
+    parser.add_argument("--json", type=Path, default=None,
+                        help="results file (default benchmarks/results/cylinder_<preset>.json)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="quick preset on 100 x 75 cells to 2 ms (for the tests)")
     args = parser.parse_args()
 
     from hydroelastic.config.loader import load_case
     from hydroelastic.simulation import run_case
 
-    preset = "paper" if args.paper else "quick"
+    preset = "paper" if args.paper and not args.smoke else "quick"
     overrides = [f"preset={preset}", "output.figures=false"]
-    if args.end is not None:
+    if args.smoke:
+        overrides += ["grid.dx=0.012", "time.end=0.002"]
+    elif args.end is not None:
         overrides.append(f"time.end={args.end!r}")
     case = load_case("cylinder-entry", overrides)
     out = args.out or Path(tempfile.mkdtemp(prefix="bench-cylinder-"))
@@ -49,7 +60,7 @@ def main() -> None:
     foreign = cpu.foreign_share()
     phases = summary.get("phase_seconds", {})
     total = sum(phases.values()) or 1.0
-    result = {"preset": preset, "end_s": case.time.end, "cells": summary["cells"],
+    result = {"preset": preset, "smoke": args.smoke, "end_s": case.time.end, "cells": summary["cells"],
               "particles": summary.get("solid_particles"), "wall_s": wall, "steps": summary["steps"],
               "substeps_mean": summary.get("solid_substeps_mean"), "substeps_max": summary.get("solid_substeps_max"),
               "phase_share": {k: v / total for k, v in phases.items()}, "phase_seconds": phases,
@@ -66,8 +77,8 @@ def main() -> None:
           f"{result['substeps_mean']:.1f} max {result['substeps_max']}")
     for name, share in sorted(result["phase_share"].items(), key=lambda kv: -kv[1]):
         print(f"  {name:14s} {100 * share:5.1f} %  ({phases[name]:.1f} s)")
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / f"cylinder_{preset}.json"
+    path = args.json or RESULTS / f"cylinder_{'smoke' if args.smoke else preset}.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2, default=str) + "\n")
     print(f"written {path}")
 

@@ -29,6 +29,12 @@ particle); the median of ``--repeat`` calls after one warm-up call, on 1 and 2 t
 
     NUMBA_NUM_THREADS=2 python benchmarks/bench_interface.py
     NUMBA_NUM_THREADS=2 python benchmarks/bench_interface.py --quick
+    python benchmarks/bench_interface.py --smoke --json out.json   # tiny sizes (for the tests)
+
+``--smoke`` runs the same code on tiny sizes, one try whatever the machine's load (options but
+``--json``, ``--no-share`` and ``--no-rk4`` are ignored): (a) on 40 x 30 cells, 8 warm-up and 2 timed
+steps (the second a redistribution step), 1 thread; (b) 1,000 particles on a 16^3 grid, one call, 1
+thread. It checks that the script works, its numbers mean nothing.
 
 Writes ``benchmarks/results/bench_interface.json`` (or ``--json PATH``).
 """
@@ -96,10 +102,9 @@ def instrument(model):
     return spent
 
 
-def run_share(steps, warmup, threads, max_foreign, tries=3):
+def run_share(steps, warmup, threads, max_foreign, tries=3, cells=(400, 300)):
     from hydroelastic.backend import SERIAL_BELOW_CELLS, set_threads
 
-    cells = (400, 300)
     used = set_threads(threads if threads else (1 if cells[0] * cells[1] < SERIAL_BELOW_CELLS else None))
     t0 = time.perf_counter()
     model = build_dam_break(cells)
@@ -215,31 +220,39 @@ def main(argv=None):
                     help="write the results as JSON here (default benchmarks/results/bench_interface.json)")
     ap.add_argument("--max-foreign", type=float, default=0.1,
                     help="measure again (3 tries) when other processes used more than this CPU share")
+    ap.add_argument("--smoke", action="store_true",
+                    help="40 x 30 cells and 1,000 particles on 16^3, 1 thread, one try (for the tests)")
     args = ap.parse_args(argv)
     steps = args.steps or (5 if args.quick else 10)
     warmup = args.warmup if args.warmup is not None else (3 if args.quick else 20)
     repeat = args.repeat or (3 if args.quick else 7)
     sizes = (10_000, 100_000) if args.quick else (10_000, 100_000, 1_000_000)
+    share_cells, rk4_cells, rk4_threads, share_threads, tries = (400, 300), 64, (1, 2), args.threads, 3
+    if args.smoke:
+        steps, warmup, repeat, sizes = 2, 8, 1, (1_000,)
+        share_cells, rk4_cells, rk4_threads, share_threads, tries = (40, 30), 16, (1,), 1, 1
 
     info = {"date": _dt.datetime.now().isoformat(timespec="seconds"), "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
             "numba_threads_max": numba.config.NUMBA_NUM_THREADS, "numba": numba.__version__,
-            "numpy": np.__version__, "load_average_at_start": list(os.getloadavg()), "argv": sys.argv[1:]}
+            "numpy": np.__version__, "load_average_at_start": list(os.getloadavg()), "argv": sys.argv[1:],
+            "smoke": args.smoke}
     share, rk4 = None, []
     if not args.no_share:
-        share = run_share(steps, warmup, args.threads, args.max_foreign)
+        share = run_share(steps, warmup, share_threads, args.max_foreign, tries, share_cells)
         print("  (a) done", file=sys.stderr, flush=True)
     if not args.no_rk4:
-        for threads in (1, 2):
+        for threads in rk4_threads:
             for n in sizes:
-                rk4.append(run_rk4(n, threads, repeat, args.max_foreign))
+                rk4.append(run_rk4(n, threads, repeat, args.max_foreign, rk4_cells, tries))
         print("  (b) done", file=sys.stderr, flush=True)
 
     print(f"\nInterface benchmark; load {info['load_average_at_start'][0]:.2f} at start")
     if share:
         s, ph = share, share["phase_seconds_per_step"]
         step = s["seconds_per_step"]
-        print(f"\n(a) dam break 400x300, free-surface particles on ({s['particles_min']}-{s['particles_max']} particles), "
+        print(f"\n(a) dam break {s['cells'][0]}x{s['cells'][1]}, free-surface particles on "
+              f"({s['particles_min']}-{s['particles_max']} particles), "
               f"{s['threads']} thread(s), {s['steps']} steps after {s['warmup_steps']} warm-up "
               f"(t = {s['time_at_end']:.3f} s at the end), {s['redistributions_in_timed_steps']} redistribution(s); "
               f"others {_pct(s['foreign_cpu_share'])}")
@@ -255,7 +268,7 @@ def main(argv=None):
         ok = "meets" if s["interface_share"] <= 0.30 else "misses"
         print(f"interface share {100 * s['interface_share']:.1f} % of the step (target <= 30 %: {ok})")
     if rk4:
-        print("\n(b) particle RK4 advection, 3D 64^3 grid, analytic field")
+        print(f"\n(b) particle RK4 advection, 3D {rk4_cells}^3 grid, analytic field")
         print(f"{'particles':>10s} {'threads':>7s} {'s/call':>9s} {'Mparticles/s':>13s} {'others':>6s}")
         for r in rk4:
             print(f"{r['particles']:10d} {r['threads']:7d} {r['seconds_median']:9.4f} "

@@ -42,6 +42,11 @@ interpolated at the same T.
     python benchmarks/bench_interfoam.py               # 96 and 192
     python benchmarks/bench_interfoam.py --cells 64 96
     python benchmarks/bench_interfoam.py --quick       # 64 only
+    python benchmarks/bench_interfoam.py --smoke       # ours only, 16 x 16 to 0.27 s, no warm-up (for the tests)
+
+``--smoke`` runs our side alone (interFoam is not looked for; its entries are null) on 16 x 16 cells
+to 0.27 s (T = 3.1, past the last comparison time), without the warm-up run (``--cells``, ``--end``
+and ``--quick`` are ignored): it checks that the script works, its numbers mean nothing.
 
 Writes ``benchmarks/results/bench_interfoam.json`` (or ``--json PATH``).
 """
@@ -76,6 +81,8 @@ HEIGHT = 2 * A       # m, the column height (0.292 m)
 G = 9.81             # m/s^2
 TIMES = (1.5, 2.0, 2.5, 3.0)
 WRITE_INTERVAL = 0.01  # s, interFoam's output, from which its front is taken
+SMOKE_CELLS = 16       # --smoke: 16 x 16 cells
+SMOKE_END = 0.27       # s, --smoke's end time (T = 3.1: past the last comparison time)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -332,14 +339,18 @@ def main(argv=None):
     ap.add_argument("--end", type=float, default=0.4, help="end time in s (default 0.4)")
     ap.add_argument("--particles", action="store_true", help="our run with free-surface particles on")
     ap.add_argument("--no-foam", action="store_true", help="only our solver")
+    ap.add_argument("--smoke", action="store_true",
+                    help=f"ours only, {SMOKE_CELLS} x {SMOKE_CELLS} to {SMOKE_END:g} s, no warm-up (for the tests)")
     ap.add_argument("--keep", metavar="DIR", help="keep the run folders here (default: a temporary folder)")
     ap.add_argument("--json", metavar="PATH", default=os.path.join(HERE, "results", "bench_interfoam.json"),
                     help="write the results as JSON here (default benchmarks/results/bench_interfoam.json)")
     args = ap.parse_args(argv)
     cells = args.cells or ([64] if args.quick else [96, 192])
+    if args.smoke:
+        cells, args.end = [SMOKE_CELLS], SMOKE_END
     if args.install:
         install_openfoam()
-    why = "--no-foam given" if args.no_foam else have_openfoam()
+    why = "--smoke given" if args.smoke else "--no-foam given" if args.no_foam else have_openfoam()
     if why:
         print(f"interFoam not run: {why}", file=sys.stderr)
 
@@ -347,12 +358,13 @@ def main(argv=None):
     info = {"date": _dt.datetime.now().isoformat(timespec="seconds"), "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
             "numba": numba.__version__, "numpy": np.__version__, "load_average_at_start": list(os.getloadavg()),
-            "argv": sys.argv[1:], "interfoam": None if why else "OpenFOAM v1912 (Debian openfoam package)"}
+            "argv": sys.argv[1:], "interfoam": None if why else "OpenFOAM v1912 (Debian openfoam package)",
+            "smoke": args.smoke, "end_s": args.end}
     tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_interfoam_"))
     tmp.mkdir(parents=True, exist_ok=True)
     rows = []
     try:
-        info["warmup_seconds"] = warm_up(tmp, args.particles)
+        info["warmup_seconds"] = None if args.smoke else warm_up(tmp, args.particles)
         for n in cells:
             ours = run_ours(n, args.end, tmp, args.particles)
             print(f"  hydroelastic {n}x{n}: {ours['wall_seconds']:.1f} s", file=sys.stderr, flush=True)

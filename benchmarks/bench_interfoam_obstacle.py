@@ -20,6 +20,11 @@ falls below 1e-6 s (``time.min_dt``) is reported as stalled at that time instead
     python benchmarks/bench_interfoam_obstacle.py --install     # once (root; apt)
     python benchmarks/bench_interfoam_obstacle.py               # 1x and 2x the tutorial's resolution
     python benchmarks/bench_interfoam_obstacle.py --scale 1     # the tutorial's only
+    python benchmarks/bench_interfoam_obstacle.py --smoke --json out.json   # ours only, 23 x 23 to 0.1 s
+
+``--smoke`` runs our side alone (interFoam is not looked for; its entries are null) on half the
+tutorial's resolution, 23 x 23 cells, to 0.1 s, fields every 0.01 s, and draws no figure (``--scale``
+is ignored): it checks that the script works, its numbers mean nothing.
 
 Writes ``benchmarks/results/bench_interfoam_obstacle.json`` (or ``--json PATH``).
 """
@@ -50,6 +55,8 @@ END = 1.0                   # s
 WRITE = 0.01                # s, both codes' field output
 SNAPSHOTS = (0.2, 0.4, 0.6, 0.8)
 MIN_DT = 1e-6               # s: our step below this is a stall, reported rather than waited for
+SMOKE_CELLS = 23            # --smoke: 23 x 23 cells (half the tutorial's 46)
+SMOKE_END = 0.1             # s, --smoke's end time
 
 
 # ----------------------------------------------------------------------------- interFoam
@@ -118,14 +125,18 @@ def run_foam(scale: int, workdir: Path) -> dict:
 
 
 # ----------------------------------------------------------------------------- hydroelastic
-def run_ours(scale: int, workdir: Path) -> dict:
+def run_ours(scale: int, workdir: Path, cells: int | None = None, end: float | None = None) -> dict:
+    """Our run at ``scale`` times the tutorial's 46 cells across (or ``cells`` across), to END (or ``end``)."""
     from hydroelastic.config.loader import load_case
     from hydroelastic.io.vtk import field_files, read_vti
     from hydroelastic.simulation import DivergedError, run_case
 
-    n = 46 * scale
-    case = load_case("dam-break-obstacle", [f"grid.dx={BOX / n!r}", f"output.fields_interval={WRITE}",
-                                            "output.figures=false", f"time.min_dt={MIN_DT}"])
+    n = cells or 46 * scale
+    overrides = [f"grid.dx={BOX / n!r}", f"output.fields_interval={WRITE}", "output.figures=false",
+                 f"time.min_dt={MIN_DT}"]
+    if end is not None:
+        overrides.append(f"time.end={end!r}")
+    case = load_case("dam-break-obstacle", overrides)
     out = workdir / f"hydroelastic-x{scale}"
     t0 = time.perf_counter()
     stalled = None
@@ -199,25 +210,36 @@ def main(argv=None):
     ap.add_argument("--install", action="store_true", help="apt-get install openfoam openfoam-examples first")
     ap.add_argument("--scale", type=int, nargs="+", default=[1, 2], help="resolutions, times the tutorial's")
     ap.add_argument("--no-foam", action="store_true", help="only our solver")
+    ap.add_argument("--smoke", action="store_true",
+                    help=f"ours only, {SMOKE_CELLS} x {SMOKE_CELLS} to {SMOKE_END:g} s, no figure (for the tests)")
     ap.add_argument("--json", metavar="PATH",
                     default=os.path.join(HERE, "results", "bench_interfoam_obstacle.json"))
     args = ap.parse_args(argv)
+    if args.smoke:
+        args.scale = [1]
     if args.install:
         install_openfoam()
-    why = "--no-foam given" if args.no_foam else have_openfoam()
+    why = "--smoke given" if args.smoke else "--no-foam given" if args.no_foam else have_openfoam()
     if not why and not TUTORIAL.is_dir():
         why = f"tutorial {TUTORIAL} missing"
     if why:
         print(f"interFoam not run: {why}", file=sys.stderr)
     results = []
     tmp = Path(tempfile.mkdtemp(prefix="bench_obstacle_"))
-    os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
+    if not args.smoke:  # the figures go there
+        os.makedirs(os.path.join(HERE, "results"), exist_ok=True)
+    os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
     try:
         for scale in args.scale:
-            ours = run_ours(scale, tmp)
+            if args.smoke:
+                ours = run_ours(scale, tmp, cells=SMOKE_CELLS, end=SMOKE_END)
+            else:
+                ours = run_ours(scale, tmp)
             foam = None if why else run_foam(scale, tmp)
-            snapshots(ours, foam, Path(HERE) / "results" / f"bench_interfoam_obstacle_x{scale}.png")
-            row = {"scale": scale, "hydroelastic": {k: v for k, v in ours.items() if not k.startswith("_")},
+            if not args.smoke:
+                snapshots(ours, foam, Path(HERE) / "results" / f"bench_interfoam_obstacle_x{scale}.png")
+            row = {"scale": SMOKE_CELLS / 46 if args.smoke else scale,
+                   "hydroelastic": {k: v for k, v in ours.items() if not k.startswith("_")},
                    "interFoam": None if foam is None else {k: v for k, v in foam.items() if not k.startswith("_")}}
             if foam:
                 row["wall_ratio_ours_over_interfoam"] = ours["wall_seconds"] / foam["wall_seconds"]
@@ -227,7 +249,7 @@ def main(argv=None):
                 r = row[code]
                 if r is None:
                     continue
-                print(f"x{scale} {code:>12s}: {r['wall_seconds']:7.1f} s wall, {r['steps']} steps, reached "
+                print(f"x{row['scale']:g} {code:>12s}: {r['wall_seconds']:7.1f} s wall, {r['steps']} steps, reached "
                       f"{r['reached_s']:.3f} s{' (STALLED)' if r.get('stalled') else ''}; gas speed max "
                       f"{r['gas_speed_max']:.2f} m/s at t = {r['gas_speed_max_time_s']} s, {r['gas_speed_max_at_m']};"
                       f" liquid volume change {100 * (r['liquid_volume_change'] or 0):.2f} %")
@@ -237,7 +259,8 @@ def main(argv=None):
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     info = {"date": _dt.datetime.now().isoformat(timespec="seconds"), "platform": platform.platform(),
-            "cpu_count": os.cpu_count(), "load_average_at_end": list(os.getloadavg())}
+            "cpu_count": os.cpu_count(), "load_average_at_end": list(os.getloadavg()), "smoke": args.smoke,
+            "end_s": SMOKE_END if args.smoke else END}
     with open(args.json, "w", encoding="utf-8") as fh:
         json.dump({"benchmark": "interfoam-obstacle", "machine": info, "results": results}, fh, indent=2)
     print(f"wrote {args.json}")

@@ -11,6 +11,11 @@ Each timing includes the set-up (hierarchy or AMG build: the matrix changes ever
 is the median of ``--repeat`` calls after one warm-up call (JIT compilation, caches).
 
     python benchmarks/bench_pressure.py --repeat 5 --json bench_pressure.json
+    python benchmarks/bench_pressure.py --smoke --json out.json   # 40 x 30, 80 x 60, 16^3 (for the tests)
+
+``--smoke`` runs the same code on tiny grids (MGPCG and PyAMG on 40 x 30 and 80 x 60, MGPCG on
+16^3), one timed call each and one try whatever the machine's load: it checks that the script works;
+its numbers mean nothing and the 400 x 300 target is not judged (null in the summary).
 """
 from __future__ import annotations
 
@@ -132,35 +137,44 @@ def main(argv=None):
     ap.add_argument("--pyamg-3d", action="store_true", help="also run PyAMG on 128^3 (slow)")
     ap.add_argument("--max-foreign", type=float, default=0.1,
                     help="retry a case (3 tries) when other processes used more than this CPU share")
+    ap.add_argument("--smoke", action="store_true",
+                    help="40 x 30, 80 x 60 and 16^3, one timed call, one try (for the tests)")
     args = ap.parse_args(argv)
     mf = args.max_foreign
+    if args.smoke:
+        small, large, cube, repeat, tries = (40, 30), (80, 60), (16, 16, 16), 1, 1
+    else:
+        small, large, cube, repeat, tries = (400, 300), (800, 600), (128, 128, 128), args.repeat, 3
+    sa, la = f"{small[0]}x{small[1]}", f"{large[0]}x{large[1]}"
 
     info = machine()
+    info["smoke"] = args.smoke
     rows = []
     for name in ("mgpcg", "pyamg"):
-        for cells in ((400, 300), (800, 600)):
-            rows.append(measure(name, cells, args.repeat, args.rtol, mf))
+        for cells in (small, large):
+            rows.append(measure(name, cells, repeat, args.rtol, mf, tries))
             print(f"  {name:6s} {cells} done", file=sys.stderr, flush=True)
     if not args.no_3d:
-        rows.append(measure("mgpcg", (128, 128, 128), max(1, min(args.repeat, 3)), args.rtol, mf))
+        rows.append(measure("mgpcg", cube, max(1, min(repeat, 3)), args.rtol, mf, tries))
         if args.pyamg_3d:
-            rows.append(measure("pyamg", (128, 128, 128), 1, args.rtol, mf))
+            rows.append(measure("pyamg", cube, 1, args.rtol, mf, tries))
 
     def t(name, cells):
         return next(r["seconds"] for r in rows if r["solver"] == name and tuple(r["cells"]) == cells)
 
     summary = {}
     for name in ("mgpcg", "pyamg"):
-        summary[f"{name}_scaling_800x600_over_400x300"] = t(name, (800, 600)) / t(name, (400, 300))
-    for cells in ((400, 300), (800, 600)):
+        summary[f"{name}_scaling_{la}_over_{sa}"] = t(name, large) / t(name, small)
+    for cells in (small, large):
         summary[f"pyamg_over_mgpcg_{cells[0]}x{cells[1]}"] = t("pyamg", cells) / t("mgpcg", cells)
-    summary["mgpcg_400x300_seconds"] = t("mgpcg", (400, 300))
+    summary[f"mgpcg_{sa}_seconds"] = t("mgpcg", small)
     summary["target_400x300_seconds"] = TARGET_400x300_S
     summary["target_scaling"] = TARGET_SCALING
-    summary["meets_400x300_target"] = summary["mgpcg_400x300_seconds"] <= TARGET_400x300_S
-    summary["meets_scaling_target"] = summary["mgpcg_scaling_800x600_over_400x300"] <= TARGET_SCALING
+    # the targets are for 400 x 300 and 800 x 600: the smoke grids are not judged
+    summary["meets_400x300_target"] = None if args.smoke else summary[f"mgpcg_{sa}_seconds"] <= TARGET_400x300_S
+    summary["meets_scaling_target"] = None if args.smoke else summary[f"mgpcg_scaling_{la}_over_{sa}"] <= TARGET_SCALING
 
-    print(f"\nPressure solve, 1000:1 closed tank, rtol {args.rtol:g}, median of {args.repeat} "
+    print(f"\nPressure solve, 1000:1 closed tank, rtol {args.rtol:g}, median of {repeat} "
           f"(set-up included); {info['numba_threads']} threads, load {info['load_average_at_start'][0]:.2f}")
     print(f"{'solver':8s} {'cells':>14s} {'iter':>5s} {'total s':>9s} {'setup s':>9s} {'solve s':>9s} "
           f"{'Mcell/s':>8s} {'residual':>9s} {'others':>6s}")
@@ -171,12 +185,15 @@ def main(argv=None):
               f"{_pct(r['foreign_cpu_share']):>6s}")
     print("others: CPU share used by other processes during the timed calls (0 % = alone)\n")
     for name in ("mgpcg", "pyamg"):
-        print(f"{name}: 800x600 / 400x300 = {summary[f'{name}_scaling_800x600_over_400x300']:.2f}x "
+        print(f"{name}: {la} / {sa} = {summary[f'{name}_scaling_{la}_over_{sa}']:.2f}x "
               f"(target <= {TARGET_SCALING:g}x for 4x the cells)")
-    for cells in ((400, 300), (800, 600)):
+    for cells in (small, large):
         print(f"pyamg / mgpcg at {cells[0]}x{cells[1]} = {summary[f'pyamg_over_mgpcg_{cells[0]}x{cells[1]}']:.2f}x")
-    ok = "meets" if summary["meets_400x300_target"] else "MISSES"
-    print(f"mgpcg 400x300: {summary['mgpcg_400x300_seconds']:.4f} s ({ok} the {TARGET_400x300_S:g} s target)")
+    if args.smoke:
+        print(f"mgpcg {sa}: {summary[f'mgpcg_{sa}_seconds']:.4f} s (--smoke: the targets are not judged)")
+    else:
+        ok = "meets" if summary["meets_400x300_target"] else "MISSES"
+        print(f"mgpcg {sa}: {summary[f'mgpcg_{sa}_seconds']:.4f} s ({ok} the {TARGET_400x300_S:g} s target)")
 
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

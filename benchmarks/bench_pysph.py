@@ -39,6 +39,12 @@ Both periods are the time of the second zero crossing of the tip deflection.
     python benchmarks/bench_pysph.py --install     # once: builds benchmarks/.venv-pysph
     python benchmarks/bench_pysph.py               # --tf 0.3
     python benchmarks/bench_pysph.py --quick       # --tf 0.16: period = 2 x the first half period
+    python benchmarks/bench_pysph.py --smoke --json out.json   # ours only, 5 layers (for the tests)
+
+``--smoke`` runs our side alone (PySPH is not looked for; its entries are null): 5 particles across
+H instead of 10, to the quick mode's 0.16 s, 1 thread, without the warm-up run (``--tf``,
+``--threads`` and ``--also-serial`` are ignored): it checks that the script works, its numbers mean
+nothing.
 
 Writes ``benchmarks/results/bench_pysph.json`` (or ``--json PATH``).
 """
@@ -70,6 +76,8 @@ PYSPH_VERSION = "1.0b2"
 BUILD_REQUIREMENTS = ["numpy<2", "cython<3.1", "mako", "compyle", "cyarray", "setuptools", "wheel", "pytools",
                       "matplotlib"]  # matplotlib: the example's post_process plots the amplitude
 EXAMPLE = "solid_mech.oscillating_plate"
+SMOKE_LAYERS = 5             # --smoke: particles across the plate's thickness
+SMOKE_TF = 0.16              # s, --smoke's end time (the quick mode's)
 
 READER = r"""
 import json, sys
@@ -235,6 +243,8 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=2, help="threads for both codes (default 2)")
     ap.add_argument("--also-serial", action="store_true", help="also run ours on 1 thread")
     ap.add_argument("--no-pysph", action="store_true", help="only our solver")
+    ap.add_argument("--smoke", action="store_true",
+                    help=f"ours only, {SMOKE_LAYERS} layers to {SMOKE_TF:g} s, 1 thread, no warm-up (for the tests)")
     ap.add_argument("--omp-wait-policy", default="PASSIVE",
                     help="OMP_WAIT_POLICY for PySPH (default PASSIVE, as hydroelastic's backend sets for itself; "
                          "'default' leaves libgomp's spin-waiting)")
@@ -243,9 +253,12 @@ def main(argv=None):
                     help="write the results as JSON here (default benchmarks/results/bench_pysph.json)")
     args = ap.parse_args(argv)
     tf = args.tf or (0.16 if args.quick else 0.3)
+    layers = 10
+    if args.smoke:
+        tf, layers, args.threads, args.also_serial = SMOKE_TF, SMOKE_LAYERS, 1, False
     if args.install:
         install_pysph()
-    why = "--no-pysph given" if args.no_pysph else have_pysph()
+    why = "--smoke given" if args.smoke else "--no-pysph given" if args.no_pysph else have_pysph()
     if why:
         print(f"PySPH not run: {why}", file=sys.stderr)
 
@@ -255,15 +268,16 @@ def main(argv=None):
             "processor": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
             "numba": numba.__version__, "numba_threads_max": numba.config.NUMBA_NUM_THREADS,
             "numpy": np.__version__, "load_average_at_start": list(os.getloadavg()), "argv": sys.argv[1:],
-            "period_theory": 2 * np.pi / omega, "pysph": None if why else PYSPH_VERSION}
+            "period_theory": 2 * np.pi / omega, "pysph": None if why else PYSPH_VERSION, "smoke": args.smoke,
+            "layers": layers}
     tmp = Path(args.keep) if args.keep else Path(tempfile.mkdtemp(prefix="bench_pysph_"))
     tmp.mkdir(parents=True, exist_ok=True)
     rows, pysph = [], None
     try:
         if not why:
             info["pysph_parameters"] = pysph_parameters()
-        info["warmup_seconds_ours"] = warm_up_ours()
-        rows.append(run_ours(tf, args.threads))
+        info["warmup_seconds_ours"] = None if args.smoke else warm_up_ours()
+        rows.append(run_ours(tf, args.threads, layers))
         print(f"  hydroelastic: {rows[-1]['run_seconds']:.1f} s", file=sys.stderr, flush=True)
         if args.also_serial and args.threads != 1:
             rows.append(run_ours(tf, 1))
@@ -277,7 +291,7 @@ def main(argv=None):
             shutil.rmtree(tmp, ignore_errors=True)
 
     T = info["period_theory"]
-    print(f"\nOscillating plate (GMS 2001), L = 0.2 m, H = 0.02 m, dx = 2 mm, V_f = 0.05, to t = {tf} s; "
+    print(f"\nOscillating plate (GMS 2001), L = 0.2 m, H = 0.02 m, dx = {20 / layers:g} mm, V_f = 0.05, to t = {tf} s; "
           f"theory period {T:.4f} s; load {info['load_average_at_start'][0]:.2f} at start")
     print(f"{'code':>14s} {'threads':>7s} {'particles':>9s} {'run s':>8s} {'CPU s':>7s} {'period s':>9s} {'vs theory':>9s} "
           f"{'amp mm':>7s} {'others':>6s}")

@@ -25,6 +25,11 @@ timed by wrapping ``_rates`` (neighbours + velocity gradient), ``_update_stress`
 
     python benchmarks/bench_solid.py
     python benchmarks/bench_solid.py --quick --threads 1 2
+    python benchmarks/bench_solid.py --smoke --json out.json   # ~200 particles, 2D and 3D (for the tests)
+
+``--smoke`` runs the same code on blocks of about 200 particles in 2D and 3D, 1 thread, two timed
+sub-steps, one try whatever the machine's load (options but ``--json`` are ignored): it checks that
+the script works, its numbers mean nothing.
 
 Writes ``benchmarks/results/bench_solid.json`` (or ``--json PATH``).
 """
@@ -150,19 +155,25 @@ def main(argv=None):
                     help="write the results as JSON here (default benchmarks/results/bench_solid.json)")
     ap.add_argument("--max-foreign", type=float, default=0.1,
                     help="time again (2 tries) when other processes used more than this CPU share")
+    ap.add_argument("--smoke", action="store_true",
+                    help="about 200 particles, 2D and 3D, 1 thread, 2 sub-steps, one try (for the tests)")
     args = ap.parse_args(argv)
     steps = args.steps or ([5, 3, 1] if args.quick else [20, 10, 3])
+    tries = 2
+    if args.smoke:
+        args.sizes, args.dims, args.threads, steps, tries = [200], [2, 3], [1], [2], 1
 
     info = {"date": _dt.datetime.now().isoformat(timespec="seconds"), "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
             "numba_threads_max": numba.config.NUMBA_NUM_THREADS, "numba": numba.__version__,
-            "numpy": np.__version__, "load_average_at_start": list(os.getloadavg()), "argv": sys.argv[1:]}
+            "numpy": np.__version__, "load_average_at_start": list(os.getloadavg()), "argv": sys.argv[1:],
+            "smoke": args.smoke}
     rows = []
     for dimension in args.dims:
         for k, target in enumerate(args.sizes):
             for threads in args.threads:
                 s = steps[min(k, len(steps) - 1)]
-                rows.append(run(target, dimension, s, threads, args.max_foreign))
+                rows.append(run(target, dimension, s, threads, args.max_foreign, tries=tries))
                 r = rows[-1]
                 print(f"  {dimension}D {r['particles']:,} particles, {threads} thread(s): "
                       f"{r['seconds_per_step']:.4f} s/sub-step", file=sys.stderr, flush=True)

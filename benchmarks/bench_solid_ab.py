@@ -16,6 +16,12 @@ positions at the end (0: the two codes agree bit for bit).
 
     python benchmarks/bench_solid_ab.py --baseline /path/to/other/checkout
     python benchmarks/bench_solid_ab.py --baseline OLD --sizes 700 1800 --dims 2 3 --threads 1 2
+    python benchmarks/bench_solid_ab.py --smoke --json out.json   # this checkout alone (for the tests)
+
+``--smoke`` runs only this checkout's side (no ``--baseline``; a copied baseline package would compile
+its kernels afresh on every run): about 200 particles in 2D and 3D, 1 thread, two rounds of five
+sub-steps; the baseline's figures, the ratio and the position difference are null. It checks that
+the script works, its numbers mean nothing.
 
 Writes ``benchmarks/results/bench_solid_ab.json`` (or ``--json PATH``).
 """
@@ -72,9 +78,11 @@ def warm_block(package: str, target: int, dimension: int):
     return body
 
 
-def compare(target: int, dimension: int, threads: int, steps: int, rounds: int) -> dict:
-    """Alternate the two codes on one block size; seconds per sub-step and their ratio."""
-    packages = (BASELINE, "hydroelastic")
+def compare(target: int, dimension: int, threads: int, steps: int, rounds: int, baseline: bool = True) -> dict:
+    """Alternate the two codes on one block size; seconds per sub-step and their ratio.
+
+    ``baseline=False`` (``--smoke``): this checkout alone; the baseline's figures are None."""
+    packages = (BASELINE, "hydroelastic") if baseline else ("hydroelastic",)
     for package in packages:
         importlib.import_module(package + ".backend").set_threads(threads)
     bodies = {p: warm_block(p, target, dimension) for p in packages}
@@ -87,38 +95,54 @@ def compare(target: int, dimension: int, threads: int, steps: int, rounds: int) 
             for _ in range(steps):
                 body.step(body.stable_dt())
             times[p].append((time.perf_counter() - t0) / steps)
-    ratios = np.array(times["hydroelastic"]) / np.array(times[BASELINE])
     total = steps * rounds
-    return {"dimension": dimension, "particles": bodies["hydroelastic"].particles.n, "threads": threads,
-            "steps": steps, "rounds": rounds,
-            "baseline_seconds_per_step": float(np.median(times[BASELINE])),
-            "seconds_per_step": float(np.median(times["hydroelastic"])),
-            "ratio_median": float(np.median(ratios)), "ratio_range": [float(ratios.min()), float(ratios.max())],
-            "baseline_phase_seconds_per_step": {k.strip("_"): v / total for k, v in spent[BASELINE].items()},
-            "phase_seconds_per_step": {k.strip("_"): v / total for k, v in spent["hydroelastic"].items()},
-            "max_position_difference_m": float(np.max(np.abs(bodies[BASELINE].particles.positions
-                                                              - bodies["hydroelastic"].particles.positions)))}
+    row = {"dimension": dimension, "particles": bodies["hydroelastic"].particles.n, "threads": threads,
+           "steps": steps, "rounds": rounds, "baseline_seconds_per_step": None,
+           "seconds_per_step": float(np.median(times["hydroelastic"])),
+           "ratio_median": None, "ratio_range": None, "baseline_phase_seconds_per_step": None,
+           "phase_seconds_per_step": {k.strip("_"): v / total for k, v in spent["hydroelastic"].items()},
+           "max_position_difference_m": None}
+    if baseline:
+        ratios = np.array(times["hydroelastic"]) / np.array(times[BASELINE])
+        row.update(baseline_seconds_per_step=float(np.median(times[BASELINE])),
+                   ratio_median=float(np.median(ratios)), ratio_range=[float(ratios.min()), float(ratios.max())],
+                   baseline_phase_seconds_per_step={k.strip("_"): v / total for k, v in spent[BASELINE].items()},
+                   max_position_difference_m=float(np.max(np.abs(bodies[BASELINE].particles.positions
+                                                                 - bodies["hydroelastic"].particles.positions))))
+    return row
 
 
 def main(argv=None) -> int:
     """Run the A/B and print one line per size and thread count."""
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
-    ap.add_argument("--baseline", required=True, help="the other checkout (its root, src/ or package folder)")
+    ap.add_argument("--baseline", help="the other checkout (its root, src/ or package folder); required unless "
+                                       "--smoke is given")
     ap.add_argument("--sizes", type=int, nargs="+", default=[700, 1800], help="target particle counts")
     ap.add_argument("--dims", type=int, nargs="+", default=[2], choices=(2, 3), help="dimensions to run")
     ap.add_argument("--threads", type=int, nargs="+", default=[1], help="thread counts (default 1)")
     ap.add_argument("--steps", type=int, default=100, help="sub-steps of each code per round")
     ap.add_argument("--rounds", type=int, default=5, help="rounds (each code once per round)")
     ap.add_argument("--json", metavar="PATH", default=str(HERE / "results" / "bench_solid_ab.json"))
+    ap.add_argument("--smoke", action="store_true",
+                    help="this checkout alone, ~200 particles in 2D and 3D, 2 rounds of 5 sub-steps (for the tests)")
     args = ap.parse_args(argv)
-    sys.path.insert(0, baseline_package(args.baseline))
+    if args.smoke:
+        args.baseline, args.sizes, args.dims, args.threads, args.steps, args.rounds = None, [200], [2, 3], [1], 5, 2
+    elif args.baseline is None:
+        ap.error("--baseline is required unless --smoke is given")
+    else:
+        sys.path.insert(0, baseline_package(args.baseline))
     rows = []
     for dimension in args.dims:
         for target in args.sizes:
             for threads in args.threads:
-                r = compare(target, dimension, threads, args.steps, args.rounds)
+                r = compare(target, dimension, threads, args.steps, args.rounds, baseline=not args.smoke)
                 rows.append(r)
+                if args.smoke:
+                    print(f"{dimension}D {r['particles']:7,d} particles, {threads} thread(s): this checkout "
+                          f"{r['seconds_per_step'] * 1e3:.3f} ms per sub-step (--smoke: no baseline)", flush=True)
+                    continue
                 lo, hi = r["ratio_range"]
                 print(f"{dimension}D {r['particles']:7,d} particles, {threads} thread(s): baseline "
                       f"{r['baseline_seconds_per_step'] * 1e3:.3f} ms, this checkout "
@@ -126,8 +150,8 @@ def main(argv=None) -> int:
                       f"({lo:.3f}-{hi:.3f}); positions differ by {r['max_position_difference_m']:.1e} m", flush=True)
     os.makedirs(os.path.dirname(os.path.abspath(args.json)), exist_ok=True)
     with open(args.json, "w", encoding="utf-8") as fh:
-        json.dump({"benchmark": "solid_ab", "baseline": os.path.abspath(args.baseline), "argv": sys.argv[1:],
-                   "results": rows}, fh, indent=2)
+        json.dump({"benchmark": "solid_ab", "baseline": args.baseline and os.path.abspath(args.baseline),
+                   "smoke": args.smoke, "argv": sys.argv[1:], "results": rows}, fh, indent=2)
     print(f"wrote {args.json}")
     return 0
 

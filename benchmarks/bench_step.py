@@ -14,6 +14,11 @@ model's own ``advect`` / ``non_advection`` / ``project`` methods on the instance
 from the very steps that are timed; "other" is the rest (halos, phase update M1, CIP gradients).
 
     python benchmarks/bench_step.py --steps 5 --json bench_step.json
+    python benchmarks/bench_step.py --smoke --json out.json   # 40 x 30 and 12^3, 2 steps each (for the tests)
+
+``--smoke`` runs the same code on tiny grids (40 x 30 and 12^3 cells of 1 mm), one warm-up and two
+timed steps each, one try whatever the machine's load: it checks that the script works, its numbers
+mean nothing.
 """
 from __future__ import annotations
 
@@ -147,16 +152,24 @@ def main(argv=None):
     ap.add_argument("--json", metavar="PATH", help="write the results as JSON here")
     ap.add_argument("--max-foreign", type=float, default=0.1,
                     help="time more steps (3 tries) when other processes used more than this CPU share")
+    ap.add_argument("--smoke", action="store_true",
+                    help="40 x 30 and 12^3 cells, 1 warm-up and 2 timed steps each, one try (for the tests)")
     args = ap.parse_args(argv)
+    if args.smoke:
+        grid_2d, grid_3d, steps, steps_3d, warmup, tries = (40, 30), (12, 12, 12), 2, 2, 1, 1
+    else:
+        grid_2d, grid_3d, steps, steps_3d, warmup, tries = (400, 300), (128, 128, 128), args.steps, \
+            args.steps_3d or args.steps, 2, 3
 
     info = {"date": _dt.datetime.now().isoformat(timespec="seconds"), "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(), "cpu_count": os.cpu_count(),
             "numba_threads": numba.get_num_threads(), "load_average_at_start": list(os.getloadavg())}
-    rows = [run((400, 300), 2, args.steps, max_foreign=args.max_foreign)]
-    print("  400x300 done", file=sys.stderr, flush=True)
+    info["smoke"] = args.smoke
+    rows = [run(grid_2d, 2, steps, warmup=warmup, max_foreign=args.max_foreign, tries=tries)]
+    print(f"  {grid_2d[0]}x{grid_2d[1]} done", file=sys.stderr, flush=True)
     if not args.no_3d:
-        rows.append(run((128, 128, 128), 3, args.steps_3d or args.steps, max_foreign=args.max_foreign))
-        print("  128^3 done", file=sys.stderr, flush=True)
+        rows.append(run(grid_3d, 3, steps_3d, warmup=warmup, max_foreign=args.max_foreign, tries=tries))
+        print(f"  {grid_3d[0]}^3 done", file=sys.stderr, flush=True)
 
     print(f"\nFluid step (dam-break tank, water 1000 / air 1.2 kg/m^3, compressible air, LES); "
           f"{info['numba_threads']} threads, load {info['load_average_at_start'][0]:.2f}")
