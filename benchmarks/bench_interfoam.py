@@ -232,18 +232,28 @@ def read_internal_field(path: Path, n_cells: int) -> np.ndarray:
     return values
 
 
-def run_interfoam(n: int, end: float, workdir: Path) -> dict:
-    case = workdir / f"interFoam-{n}"
-    prepare_case(case, n, end)
+def run_foam_case(case: Path) -> dict:
+    """blockMesh, setFields and interFoam on a prepared case, serially; interFoam's wall and CPU time (s),
+    the share of the machine other processes took meanwhile, its own clocks and its step count."""
     t_mesh, _ = _run_foam("blockMesh", case)
     t_set, _ = _run_foam("setFields", case)
     monitor = CpuMonitor()
     cpu0 = _children_cpu()
     wall, log = _run_foam("interFoam", case)
     cpu = _children_cpu() - cpu0
-    foreign = _without_child(monitor.foreign_share(), cpu, wall)
     clock = re.findall(r"ExecutionTime = ([0-9.eE+-]+) s\s+ClockTime = ([0-9.eE+-]+) s", log)
-    steps = len(re.findall(r"^Time = ", log, flags=re.M))
+    return {"code": "interFoam", "wall_seconds": wall, "cpu_seconds": cpu,
+            "execution_time": float(clock[-1][0]) if clock else None,
+            "clock_time": float(clock[-1][1]) if clock else None,
+            "steps": len(re.findall(r"^Time = ", log, flags=re.M)),
+            "blockMesh_seconds": t_mesh, "setFields_seconds": t_set,
+            "foreign_cpu_share": _without_child(monitor.foreign_share(), cpu, wall)}
+
+
+def run_interfoam(n: int, end: float, workdir: Path) -> dict:
+    case = workdir / f"interFoam-{n}"
+    prepare_case(case, n, end)
+    run = run_foam_case(case)
     dx = BOX / n
     times, fronts = [], []
     for d in case.iterdir():
@@ -258,11 +268,8 @@ def run_interfoam(n: int, end: float, workdir: Path) -> dict:
         fronts.append(front_of_row(alpha[0], dx))
     order = np.argsort(times)
     times, fronts = np.array(times)[order], np.array(fronts)[order]
-    return {"code": "interFoam", "cells": [n, n], "wall_seconds": wall, "cpu_seconds": cpu,
-            "execution_time": float(clock[-1][0]) if clock else None,
-            "clock_time": float(clock[-1][1]) if clock else None, "steps": steps,
-            "blockMesh_seconds": t_mesh, "setFields_seconds": t_set, "foreign_cpu_share": foreign,
-            "front_times": times.tolist(), "front_m": fronts.tolist(), "fronts": fronts_at(times, fronts)}
+    return dict(run, cells=[n, n], front_times=times.tolist(), front_m=fronts.tolist(),
+                fronts=fronts_at(times, fronts))
 
 
 # ----------------------------------------------------------------------------- hydroelastic

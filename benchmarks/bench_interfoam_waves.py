@@ -81,8 +81,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 from _common import CpuMonitor  # noqa: E402
-from bench_interfoam import (_children_cpu, _run_foam, _without_child, have_openfoam,  # noqa: E402
-                             install_openfoam)
+from bench_interfoam import have_openfoam, install_openfoam, run_foam_case  # noqa: E402
 
 TUTORIAL = Path("/usr/share/doc/openfoam-examples/examples/multiphase/interFoam/laminar/waves/stokesV")
 CASE = Path(HERE) / "interfoam_waves.toml"
@@ -218,21 +217,9 @@ def foam_elevations(case: Path, xs: list[int]) -> tuple[np.ndarray, dict[float, 
 def run_interfoam(end: float, workdir: Path) -> dict:
     case = workdir / "interFoam"
     xs = prepare_foam(case, end)
-    t_mesh, _ = _run_foam("blockMesh", case)
-    t_set, _ = _run_foam("setFields", case)
-    monitor = CpuMonitor()
-    cpu0 = _children_cpu()
-    wall, log = _run_foam("interFoam", case)
-    cpu = _children_cpu() - cpu0
-    foreign = _without_child(monitor.foreign_share(), cpu, wall)
-    clock = re.findall(r"ExecutionTime = ([0-9.eE+-]+) s\s+ClockTime = ([0-9.eE+-]+) s", log)
-    steps = len(re.findall(r"^Time = ", log, flags=re.M))
+    run = run_foam_case(case)
     t, etas = foam_elevations(case, xs)
-    return {"code": "interFoam", "cells": [750, 1, 70], "wall_seconds": wall, "cpu_seconds": cpu,
-            "execution_time": float(clock[-1][0]) if clock else None,
-            "clock_time": float(clock[-1][1]) if clock else None, "steps": steps,
-            "blockMesh_seconds": t_mesh, "setFields_seconds": t_set, "foreign_cpu_share": foreign,
-            "time": t, "eta": etas}
+    return dict(run, cells=[750, 1, 70], time=t, eta=etas)
 
 
 # ----------------------------------------------------------------------------- hydroelastic
