@@ -30,15 +30,16 @@ KNOWN_FAILING = {
        for m in ("40_per_a_particles_cip_front_T1.5", "40_per_a_particles_thinc_front_T1.5")},
     **{("zalesak", m): "issue 3: CIP shape error with particles only 1.3-1.5x smaller (target 2x)"
        for m in ("100_shape_error_ratio", "200_shape_error_ratio")},
-    # issue 24, run of 2026-12-22 (docs/notes/wave-tank.md): the wave loses height at first order in dx
-    **{("wave-propagation", f"{n}_per_wavelength_height_error_max"): f"issue 24: {v} low at 1-4 wavelengths "
-       "(target 3 %), halving with dx" for n, v in ((40, "55 %"), (80, "30 %"), (160, "15 %"))},
-    **{("wave-propagation", f"{n}_per_wavelength_second_harmonic_error"): f"issue 24: the second harmonic {v} "
-       "off the theory's (target 15 %)" for n, v in ((40, "62 %"), (80, "29 %"), (160, "16.5 %"))},
-    ("wave-propagation", "40_per_wavelength_volume_balance"):
-        "issue 24: the clip of phi adds 1.3 % of the liquid over 20 periods at 2.4 cells per height (0.5 %)",
-    ("wave-current", "80_per_wavelength_height_error_max"):
-        "issue 24: 19 % low on the towing current (target 5 %), the same loss of height",
+    # issue 24, runs of 2026-12-22 on 5:1 cells (docs/notes/wave-tank.md): the wave loses height at first
+    # order in the vertical cell size to the interface's momentum transport
+    ("wave-propagation", "40_per_wavelength_height_error_max"):
+        "issue 24: 17 % low at 4 wavelengths past the zone (target 3 %); 3.2 % per wavelength, 6.9 % at 20",
+    ("wave-propagation", "40_per_wavelength_second_harmonic_error"):
+        "issue 24: the damped wave's second harmonic 15.7 % off the theory's (target 15 %)",
+    ("wave-current", "40_per_wavelength_height_error_max"):
+        "issue 24: 9.1 % low on the towing current (target 5 %), the same loss of height",
+    ("wave-current", "40_per_wavelength_volume_balance"):
+        "issue 24: 0.60 % of the liquid over 20 periods on the current (target 0.5 %)",
 }
 
 
