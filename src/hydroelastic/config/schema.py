@@ -85,6 +85,7 @@ class GridSpec(SpecModel):
         unit="m", doc="cell size: one number for cubic cells, or one per axis for box cells (e.g. [0.04, 0.01], a "
                       f"flume's 4:1 cells; aspect ratio at most {MAX_ASPECT_RATIO:g}); each > 0; each domain length / its "
                       f"cell size must be whole, with at least {MIN_CELLS} cells along each axis")
+
     @field_validator("dx", mode="before")
     @classmethod
     def _sizes(cls, value: Any) -> Any:
