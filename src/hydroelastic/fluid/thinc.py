@@ -57,7 +57,7 @@ import math
 import numpy as np
 
 from ..backend import FLOAT, cell_kernel, loop_driver, prange
-from ..grid.staggered import spacing3
+from ..grid.staggered import spacing3, uniform_spacing
 
 #: Steepness of the tanh profile (Xiao et al. 2005 use 3.5: the jump spans about one cell).
 BETA = 3.5
@@ -232,7 +232,7 @@ def thinc_advect(f, u, v, w, dt, dx, lo, hi, sz, reverse=False, beta=BETA, eps=E
         wbox += [1, shape[d] - 1] if strides[d] else [0, shape[d]]
     h = spacing3(dx)
     # the normal's components are differences over 2 h_a: scaled by h_min / h_a (exactly 1 on cubes)
-    r = (1.0, 1.0, 1.0) if len(set(h[:3 if sz else 2])) == 1 else tuple(min(h) / v for v in h)
+    r = (1.0, 1.0, 1.0) if uniform_spacing(h, sz) else tuple(min(h) / v for v in h)
     _weight_kernel(f, wgt, cfull, *wbox, int(bool(sz)), normal == "youngs", *r)
     if not wlic:  # plain split THINC: the tanh profile along every sweep
         wgt[...] = 1.0

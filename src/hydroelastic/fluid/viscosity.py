@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..backend import loop_driver, plane_kernel, prange
-from ..grid.staggered import spacing3
+from ..grid.staggered import spacing3, uniform_spacing
 
 
 @plane_kernel
@@ -90,7 +90,7 @@ def add_viscous_acceleration(vel, mu, rho, c, dx, dt, lo, hi, sz, out):
     """
     d0, d1 = [d for d in range(3) if d != c]
     h = spacing3(dx)
-    if len(set(h[:3 if sz else 2])) == 1:
+    if uniform_spacing(h, sz):
         _add_viscous(vel[c], vel[d0], vel[d1], mu, rho, out, c, d0, d1, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2],
                      sz, 1.0 / (h[0] * h[0]), dt)
     else:
@@ -131,9 +131,9 @@ def filter_width(dx, sz) -> float:
     """The LES filter width (m): the cell size on cubes, Deardorff's (h_x h_y h_z)^(1/3) (2D: sqrt(h_x h_y))
     on box cells."""
     h = spacing3(dx)
-    sides = h[:3 if sz else 2]
-    if len(set(sides)) == 1:
+    if uniform_spacing(h, sz):
         return h[0]
+    sides = h[:3 if sz else 2]
     return float(np.prod(sides)) ** (1.0 / len(sides))
 
 

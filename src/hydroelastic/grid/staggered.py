@@ -20,13 +20,22 @@ FACES = (XFACE, YFACE, ZFACE)
 
 
 def spacing3(dx) -> tuple[float, float, float]:
-    """Cell sizes (m) along x, y, z from one size (cubic cells) or one per axis (a grid's ``spacing``)."""
-    h = np.atleast_1d(np.asarray(dx, dtype=float))
-    if h.size == 1:
-        return (float(h[0]),) * 3
-    if h.size != 3:
-        raise ValueError(f"cell sizes need one value or three, got {h.size}")
-    return tuple(float(v) for v in h)
+    """Cell sizes (m) along x, y, z from one size (cubic cells), two (a 2D grid's x and y; z takes x's,
+    never differenced there) or three (a grid's ``spacing``); each must be finite and > 0."""
+    h = tuple(float(v) for v in np.atleast_1d(np.asarray(dx, dtype=float)))
+    if len(h) == 1:
+        h = h * 3
+    elif len(h) == 2:
+        h = h + (h[0],)
+    if len(h) != 3 or not all(v > 0.0 and np.isfinite(v) for v in h):
+        raise ValueError(f"cell sizes need one positive value or one per axis, got {dx!r}")
+    return h
+
+
+def uniform_spacing(h, sz) -> bool:
+    """Whether the axes a kernel differences (x and y, and z when the z stride ``sz`` is 1) share one
+    spacing in ``h`` = (hx, hy, hz): the cubic-cell expressions of before apply, bit for bit."""
+    return len(set(h[:3 if sz else 2])) == 1
 
 
 class AnisotropicGridError(ValueError):
@@ -55,15 +64,12 @@ class StaggeredGrid:
         origin = tuple(float(o) for o in origin) + (0.0,) * (3 - len(origin))
         if dimension == 2 and cells[2] != 1:
             raise ValueError("a 2D grid has exactly one cell in z")
-        h = tuple(float(v) for v in np.atleast_1d(np.asarray(dx, dtype=float)))
-        if len(h) == 1:
-            h = h * 3
-        elif len(h) == 2 and dimension == 2:
-            h = h + (h[0],)
-        elif len(h) != 3:
-            raise ValueError(f"dx needs one value or one per axis ({dimension}), got {len(h)}")
-        if min(cells) < 1 or min(h) <= 0 or not all(np.isfinite(h)):
+        given = np.atleast_1d(np.asarray(dx, dtype=float)).size
+        if given not in (1, dimension, 3):
+            raise ValueError(f"dx needs one value or one per axis ({dimension}), got {given}")
+        if min(cells) < 1 or not np.all((np.asarray(dx, dtype=float) > 0) & np.isfinite(dx)):
             raise ValueError("grid needs at least one cell per axis and dx > 0")
+        h = spacing3(dx)
         object.__setattr__(self, "cells", cells)
         object.__setattr__(self, "spacing", h)
         object.__setattr__(self, "origin", origin)

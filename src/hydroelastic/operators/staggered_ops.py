@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..backend import FLOAT, loop_driver, plane_kernel, prange
+from ..grid.staggered import spacing3, uniform_spacing
 
 
 @plane_kernel
@@ -49,10 +50,8 @@ def divergence_faces_to_centres(u, v, w, dx, lo, hi, sz, out=None):
     """
     if out is None:
         out = np.zeros((v.shape[0], u.shape[1], u.shape[2]), dtype=FLOAT)
-    h = tuple(float(x) for x in np.atleast_1d(np.asarray(dx, dtype=float)))
-    if len(h) == 2 or (len(h) == 3 and sz == 0):
-        h = h[:2] + (h[0],)  # 2D: nothing differences along z, its spacing plays no part
-    if len(set(h)) == 1:
+    h = spacing3(dx)
+    if uniform_spacing(h, sz):  # in 2D nothing differences along z: its spacing plays no part
         _divergence(u, v, w, out, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], sz, 1.0 / h[0])
     else:
         _divergence_box(u, v, w, out, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2], sz,

@@ -57,10 +57,11 @@ import numba
 import numpy as np
 
 from hydroelastic.backend import FLOAT, loop_driver, prange, serial_kernel
+from hydroelastic.grid.staggered import spacing3
 
 from .multigrid_levels import (CONFLICT, CXF, CYF, CZF, NX, NY, NZ, OFF, SIDE, SPLIT, colour_pass, dense_coarse_matrix,
                                first_red_pass, prolong_add, restrict_residual, setup_hierarchy)
-from .operator import (apply_flat, axis_spacings, check_shapes, fill_fine_coefficients, inverse_squares, is_singular,
+from .operator import (apply_flat, check_shapes, fill_fine_coefficients, inverse_squares, is_singular,
                        parse_bc, threaded)
 from .solver import SolveInfo
 
@@ -252,7 +253,7 @@ def build_levels(shape, periodic, threed, coarse_cells, spacing=None, semi=True)
     """
     rows = []
     nx, ny, nz = shape
-    h = [1.0, 1.0, 1.0] if spacing is None else list(axis_spacings(spacing))
+    h = [1.0, 1.0, 1.0] if spacing is None else list(spacing3(spacing))
     off = 0
     side_off = 0
     while True:
@@ -323,7 +324,7 @@ class MGPCGSolver:
         nx, ny, nz, threed = check_shapes(beta_x, beta_y, beta_z, b.shape)
         periodic, dirichlet = parse_bc(bc, threed)
         singular = is_singular(dirichlet, kappa)
-        spacing = axis_spacings(dx)
+        spacing = spacing3(dx)
         if not threed:
             spacing = spacing[:2] + (spacing[0],)  # z is not coupled in 2D: its spacing plays no part
         lv, B = self._storage((nx, ny, nz), periodic, threed, spacing)

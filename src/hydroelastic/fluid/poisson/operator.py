@@ -14,7 +14,7 @@ units of beta*p/m^2 (1/s^2 when p is in Pa), and the right-hand side stays the
 cell's divergence / dt whatever the cell shape.
 
 ``dx`` is one spacing (cubic cells) or the three (hx, hy, hz) (see
-:func:`axis_spacings`); on cubic cells every axis uses the same 1/(dx*dx), so
+:func:`hydroelastic.grid.staggered.spacing3`); on cubic cells every axis uses the same 1/(dx*dx), so
 either form gives the same numbers bit for bit.
 
 Storage used by the compiled kernels (here and in :mod:`.multigrid`): every
@@ -34,6 +34,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from hydroelastic.backend import FLOAT, cell_kernel, loop_driver, loop_index, plane_kernel, prange
+from hydroelastic.grid.staggered import spacing3
 
 _KINDS = ("neumann", "dirichlet", "periodic")
 
@@ -92,24 +93,9 @@ def check_shapes(beta_x, beta_y, beta_z, b_shape):
     return nx, ny, nz, threed
 
 
-def axis_spacings(dx) -> tuple[float, float, float]:
-    """The cell sides (hx, hy, hz) in m from ``dx``: one spacing (cubic cells) or one per axis.
-
-    Two values are (hx, hy) of a 2D grid (hz = hx, never used there).
-    """
-    h = tuple(float(v) for v in np.atleast_1d(np.asarray(dx, dtype=float)))
-    if len(h) == 1:
-        h = h * 3
-    elif len(h) == 2:
-        h = h + (h[0],)
-    if len(h) != 3 or not all(v > 0.0 and np.isfinite(v) for v in h):
-        raise ValueError(f"dx must be one positive spacing or one per axis, got {dx!r}")
-    return h
-
-
 def inverse_squares(dx) -> tuple[float, float, float]:
     """(1/hx^2, 1/hy^2, 1/hz^2) in 1/m^2: each the same 1.0 / (h * h) a cubic grid computes."""
-    return tuple(1.0 / (h * h) for h in axis_spacings(dx))
+    return tuple(1.0 / (h * h) for h in spacing3(dx))
 
 
 def is_singular(dirichlet, kappa) -> bool:
