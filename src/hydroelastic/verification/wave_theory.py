@@ -82,7 +82,7 @@ def wave_theory(quick: bool) -> VerificationResult:
     result = VerificationResult("wave-theory")
     m = result.metrics
 
-    # --- the tanker wave: order, convergence in N, the surface conditions, the time to make it
+    # --- the tanker wave: order, convergence in N, the surface conditions (and the time to make it, noted)
     start = time.perf_counter()
     wave = make_wave("stream-function", **TANKER, current=TANKER_CURRENT)
     elapsed = time.perf_counter() - start
@@ -104,7 +104,8 @@ def wave_theory(quick: bool) -> VerificationResult:
                                           note="spread of Bernoulli along the surface over g H, between the points")
     m["tanker_mean_level"] = Metric(abs(float(np.mean(wave.elevation(np.arange(1024) * 2.0 / 1024, 0.0))))
                                     / wave.height, 0.0, 1e-13, unit="1", note="exact trigonometric mean: round-off")
-    m["tanker_solve_time"] = Metric(elapsed, None, 1.0, unit="s", note="made once per run: well under a second")
+    # the solve's wall time is reported, not judged: a timing bound would fail on a busy machine, and
+    # the suite runs this problem (speed is measured in benchmarks/)
     result.notes.append(f"tanker wave: N = {wave.order}, T = {wave.period:.9f} s (intrinsic), celerity "
                         f"{wave.celerity:.9f} m/s with U = {TANKER_CURRENT:.4f} m/s, absolute period "
                         f"{wave.absolute_period:.9f} s, made in {elapsed * 1e3:.1f} ms ({wave.newton_iterations} "
