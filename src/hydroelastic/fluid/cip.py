@@ -239,10 +239,10 @@ def cip_gradient_source(f_new, f_old, grad, dx, lo, hi, sz) -> None:
                    0.5 / h[0], 0.5 / h[1], 0.5 / h[2])
 
 
-def central_gradient(f, dx, lo, hi, sz) -> np.ndarray:
-    """Central-difference gradient (unit/m; dx in m, one or per axis) of f over [lo, hi), zero elsewhere:
-    shape (3, *f.shape)."""
-    grad = np.zeros((3, *f.shape), dtype=FLOAT)
+def central_gradient(f, dx, lo, hi, sz, out=None) -> np.ndarray:
+    """Central-difference gradient (unit/m; dx in m, one or per axis) of f over [lo, hi), shape (3, *f.shape):
+    a new array, zero elsewhere, or written into ``out`` over [lo, hi) only (the rest of it left as is)."""
+    grad = np.zeros((3, *f.shape), dtype=FLOAT) if out is None else out
     _check(f, grad)
     h = spacing3(dx)
     _central_kernel(f, grad, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], int(bool(sz)), 0.5 / h[0], 0.5 / h[1], 0.5 / h[2])

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..fluid.cip import central_gradient
 from ..grid.staggered import CENTRE, FACES, StaggeredGrid
 
 #: exponent of the relaxation weight (Jacobsen et al. 2012 eq. 6)
@@ -191,7 +192,6 @@ class WaveZones:
         The blend changes phi there by more than advection does; a carried gradient of the old field
         would steer the next CIP step with a profile that no longer exists.
         """
-        from ..fluid.cip import central_gradient
         g = self.grid
         for index in range(len(self.zones)):
             sl = self.zone_cells(index)
@@ -199,4 +199,4 @@ class WaveZones:
                 continue
             lo, hi = g.bounds()
             lo, hi = (sl.start,) + tuple(lo[1:]), (sl.stop,) + tuple(hi[1:])
-            gradient[:, sl] = central_gradient(phi, g.spacing, lo, hi, g.sz)[:, sl]
+            central_gradient(phi, g.spacing, lo, hi, g.sz, out=gradient)
