@@ -95,9 +95,8 @@ def boundary_conditions(case) -> BoundaryConditions:
 
 def build_grid(case) -> StaggeredGrid:
     """The staggered grid of a case: cells from the domain lengths over each axis' cell size."""
-    d, h = case.domain.dimension, case.spacing
-    cells = [int(round((case.domain.upper[a] - case.domain.lower[a]) / h[a])) for a in range(d)]
-    return StaggeredGrid(tuple(cells), h, tuple(case.domain.lower), dimension=d)
+    d = case.domain.dimension
+    return StaggeredGrid(case.cells[:d], case.spacing, tuple(case.domain.lower), dimension=d)
 
 
 #: Model settings that no case key sets: Simulation derives them (solid_threads from numerics.threads and
